@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(drape VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DRAPE_NATIVE "Optimise for this machine's CPU (-march=native); off gives a portable x86-64 build" OFF)
+option(DRAPE_WERROR "Treat compiler warnings as errors" OFF)
+option(DRAPE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DRAPE_BUILD_TESTS "Build the unit tests" ON)
+option(DRAPE_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+
+include(cmake/DrapeOptions.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
+add_subdirectory(server/core)
+add_subdirectory(server/app)
+
+if(DRAPE_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests/unit)
+endif()
+if(DRAPE_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(tests/bench)
+endif()

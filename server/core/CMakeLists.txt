@@ -1,0 +1,18 @@
+# The simulation core: pure computation, linking Eigen only.
+add_library(drape_core
+  src/accelerations.cpp
+  src/cloth.cpp
+  src/forces.cpp
+  src/integrator.cpp
+  src/material.cpp
+  src/obstacle.cpp
+  src/scenes.cpp
+  src/simulation.cpp
+  src/stability.cpp
+  src/stepper.cpp
+)
+add_library(drape::core ALIAS drape_core)
+target_include_directories(drape_core PUBLIC include PRIVATE src)
+target_link_libraries(drape_core PUBLIC Eigen3::Eigen)
+target_compile_features(drape_core PUBLIC cxx_std_17)
+drape_target_defaults(drape_core)

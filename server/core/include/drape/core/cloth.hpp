@@ -1,0 +1,87 @@
+#pragma once
+// The cloth: a rectangular lattice of particles joined by structural, shear and flex springs.
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <optional>
+#include <vector>
+
+#include "drape/core/forces.hpp"
+#include "drape/core/material.hpp"
+#include "drape/core/types.hpp"
+
+namespace drape {
+
+// Named pin layouts. "Top" is the last lattice row, j = ny - 1.
+enum class PinPreset {
+  none,
+  top_corners,  // (0, ny-1) and (nx-1, ny-1)
+  top_edge,     // every particle of row ny-1
+  nail,         // the single particle at the middle of the top edge
+};
+std::string_view pin_preset_name(PinPreset preset);
+std::optional<PinPreset> parse_pin_preset(std::string_view name);
+
+// Everything needed to build a cloth. Particle (i, j), 0 <= i < nx, 0 <= j < ny, starts at
+//   origin + (i / (nx-1)) * width * u_axis + (j / (ny-1)) * height * v_axis.
+// The default is a 1 m x 1 m vertical cloth facing +z, its top edge at y = 1 m.
+struct ClothSpec {
+  double width = 1.0;                    // m, along u_axis
+  double height = 1.0;                   // m, along v_axis
+  int nx = 32;                           // particles along u, >= 1
+  int ny = 32;                           // particles along v, >= 1 (nx * ny >= 2)
+  Vec3 origin{-0.5, 0.0, 0.0};           // m, position of particle (0, 0)
+  Vec3 u_axis{1.0, 0.0, 0.0};            // unit vector, made orthonormal with v_axis
+  Vec3 v_axis{0.0, 1.0, 0.0};            // unit vector
+  double particle_mass = 1e-3;           // kg per particle, > 0; ignored if areal_density > 0
+  double areal_density = 0.0;            // kg/m^2; if > 0, particle mass = rho * w * h / (nx * ny)
+  Material material{{1000.0, 0.1}, {1000.0, 0.1}, {1000.0, 0.1}};
+  ExternalForces forces{};
+  PinPreset pins = PinPreset::none;
+};
+
+// Empty if valid, otherwise a readable reason. max_particles <= 0 means no limit.
+std::string validate(const ClothSpec& spec, long max_particles = 0);
+
+// The six spring families, in the order the force kernel visits them. Family f joins particle
+// (i, j) to (i + di, j + dj); every spring of a family has the same rest length because the
+// lattice starts flat and regular.
+enum class SpringType { structural, shear, flex };
+struct SpringFamily {
+  int di = 0;
+  int dj = 0;
+  SpringType type = SpringType::structural;
+  double rest_length = 0.0;  // L0, m
+  double stiffness = 0.0;    // k, N/m
+  double damping = 0.0;      // c, N*s/m
+};
+constexpr int kSpringFamilies = 6;
+
+// The constant part of a cloth that a step reads: topology, rest lengths, mass, stiffness and
+// forces. Rebuilt (cheaply) whenever a parameter changes.
+struct ClothModel {
+  int nx = 0;
+  int ny = 0;
+  double mass = 0.0;      // m, kg per particle
+  double cell_u = 0.0;    // lattice spacing along u, m
+  double cell_v = 0.0;    // lattice spacing along v, m
+  std::array<SpringFamily, kSpringFamilies> springs{};
+  ExternalForces forces{};
+
+  int particle_count() const { return nx * ny; }
+  int index(int i, int j) const { return j * nx + i; }
+};
+
+ClothModel make_cloth_model(const ClothSpec& spec);
+
+// Replaces the stiffness and damping of each family from a material.
+void apply_material(ClothModel& model, const Material& material);
+
+// Initial positions (n x 3) of the flat lattice described by spec.
+Field3 initial_positions(const ClothSpec& spec);
+
+// Particles of a pin preset, in increasing index order.
+std::vector<int> pin_preset_particles(PinPreset preset, int nx, int ny);
+
+}  // namespace drape

@@ -1,0 +1,40 @@
+#pragma once
+// Time integration settings, chosen per scene at run time.
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace drape {
+
+enum class Method {
+  explicit_euler,    // x += h v, v += h a(x, v)                      order 1, 1 evaluation
+  symplectic_euler,  // v += h a(x, v), x += h v_new                  order 1, 1 evaluation
+  velocity_verlet,   // half kick, drift, half kick                   order 2, 1 evaluation
+  rk4,               // classic Runge-Kutta                           order 4, 4 evaluations
+  dopri5,            // Dormand-Prince 5(4), adaptive step size       order 5, 6 evaluations
+};
+std::string_view method_name(Method method);
+std::optional<Method> parse_method(std::string_view name);
+const std::vector<Method>& all_methods();
+int method_order(Method method);
+
+// How a frame of duration T is cut into steps: n = max(1, ceil(T / h)) equal steps of T / n,
+// where h = dt with auto_dt off, and h = min(dt, safety * stable_dt) with it on (the default),
+// stable_dt being the core's stable-step estimate for the cloth (see stability.hpp). A method
+// unstable at every step (explicit Euler without damping) has stable_dt = 0 and gets h = dt.
+// dopri5 adapts its step to the tolerance instead, never above that same h.
+struct Stepping {
+  Method method = Method::rk4;
+  double dt = 1.0 / 600.0;  // s, largest step, > 0
+  bool auto_dt = true;      // keep every step under safety * stable_dt
+  double safety = 0.8;      // in (0, 1]
+  double tolerance = 1e-6;  // dopri5: mixed absolute/relative error per step (m and m/s)
+  int max_substeps = 100000;  // cap on steps per frame; a frame that needs more is cut short
+};
+
+// Empty if valid, otherwise a readable reason.
+std::string validate(const Stepping& stepping);
+
+}  // namespace drape

@@ -1,0 +1,61 @@
+#pragma once
+// Rigid obstacles the cloth collides with: spheres, oriented boxes and infinite planes.
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "drape/core/types.hpp"
+
+namespace drape {
+
+enum class ObstacleShape { sphere, box, plane };
+std::string_view obstacle_shape_name(ObstacleShape shape);
+std::optional<ObstacleShape> parse_obstacle_shape(std::string_view name);
+
+// Contact response of one obstacle (see collide.hpp for the equations).
+struct ContactParams {
+  double static_friction = 0.5;   // mu_s >= 0: a particle sticks while |v_t| <= mu_s * |dv_n|
+  double kinetic_friction = 0.4;  // mu_k, 0 <= mu_k <= mu_s: sliding deceleration mu_k * |dv_n| / dt
+  double restitution = 0.0;       // e in [0, 1]: inward normal velocity becomes -e * v_n
+  double relaxation = 0.0;        // c in [0, 1]: extra outward velocity c * d / dt for depth d
+};
+
+// A rigid obstacle moving with constant linear velocity. Only the fields of its shape are used.
+struct Obstacle {
+  ObstacleShape shape = ObstacleShape::sphere;
+  Vec3 center = Vec3::Zero();          // m; for a plane, a point on the plane
+  Vec3 velocity = Vec3::Zero();        // m/s, the obstacle moves as center + velocity * t
+  double radius = 0.25;                // m, sphere
+  Vec3 half_extents{0.25, 0.25, 0.25}; // m, box half sizes along its local axes
+  Mat3 rotation = Mat3::Identity();    // box: columns are its local axes in world space
+  Vec3 normal{0.0, 1.0, 0.0};          // plane: unit outward normal (the free side)
+  ContactParams contact{};
+};
+
+// Empty if valid, otherwise a readable reason.
+std::string validate(const Obstacle& obstacle);
+
+// Axis-aligned bounds; a plane has none (it is treated as overlapping every cloth).
+struct Aabb {
+  Vec3 lo = Vec3::Constant(1e300);
+  Vec3 hi = Vec3::Constant(-1e300);
+  bool overlaps(const Aabb& other) const {
+    return (lo.array() <= other.hi.array()).all() && (other.lo.array() <= hi.array()).all();
+  }
+};
+Aabb bounds(const Obstacle& obstacle);
+
+// A particle found inside an obstacle: the nearest surface point, the outward unit normal there
+// and the penetration depth d >= 0.
+struct Penetration {
+  Vec3 surface;
+  Vec3 normal;
+  double depth;
+};
+std::optional<Penetration> penetration(const Obstacle& obstacle, const Vec3& point);
+
+// True if some point of the box [lo, hi] could be inside the obstacle (a conservative test).
+bool may_touch(const Obstacle& obstacle, const Aabb& box);
+
+}  // namespace drape

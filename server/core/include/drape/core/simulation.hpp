@@ -1,0 +1,176 @@
+#pragma once
+// The simulation: several cloths, obstacles and one integrator, advanced frame by frame.
+//
+// Every call is a plain function of the simulation's state; nothing here knows of clocks,
+// threads (other than through Executor), files or messages. Invalid arguments are programmer
+// errors (checked with assert): callers validate input with the validate() functions first.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "drape/core/cloth.hpp"
+#include "drape/core/integrator.hpp"
+#include "drape/core/obstacle.hpp"
+#include "drape/core/parallel.hpp"
+#include "drape/core/stability.hpp"
+#include "drape/core/types.hpp"
+
+namespace drape {
+
+using ClothId = int;
+using ObstacleId = int;
+
+// A particle whose motion is prescribed: it is at `position` at the simulation's current time
+// and moves with constant `velocity`. Inside a step, every integrator stage at time t + tau
+// sees it at position + velocity * tau with velocity `velocity`; it is never integrated.
+// A grab is a pin that chases `target`: at each step its velocity is reset to
+// (target - position) / grab_time_constant.
+struct Pin {
+  int particle = 0;
+  Vec3 position = Vec3::Zero();  // m
+  Vec3 velocity = Vec3::Zero();  // m/s
+  bool grabbed = false;
+  Vec3 target = Vec3::Zero();    // m, for a grab
+};
+constexpr double kGrabTimeConstant = 0.05;  // s
+
+// Divergence detection (checked after every step) and its limits.
+struct HealthLimits {
+  double max_speed = 1e3;    // m/s; any particle faster marks the cloth diverged
+  double max_strain = 10.0;  // (L - L0) / L0 of any structural spring, checked once per frame
+  double energy_growth = 0.05;  // undamped, unforced cloths only: relative growth of total
+                                // energy over one frame that counts as divergence
+};
+
+struct ClothHealth {
+  bool diverged = false;
+  double time = 0.0;      // s, simulation time at which divergence was detected
+  std::string reason;     // e.g. "non-finite position", "speed 3.1e+03 m/s above 1e+03 m/s"
+  int divergence_count = 0;  // how many times this cloth diverged since it was made
+};
+
+// A cloth whose fastest particle stays below `speed` for `duration` goes to sleep: it is not
+// stepped until a parameter change, an obstacle change, a grab or a pin change wakes it.
+struct SleepSettings {
+  bool enabled = true;
+  double speed = 1e-3;   // m/s
+  double duration = 0.5; // s
+};
+
+// Counts of work actually done, for the tests and benchmarks of the skips.
+struct WorkCounters {
+  std::uint64_t steps = 0;                 // cloth steps
+  std::uint64_t force_evaluations = 0;     // force kernel runs (one per stage per cloth)
+  std::uint64_t wind_evaluations = 0;      // force kernel runs that included a wind pass
+  std::uint64_t integrated_particles = 0;  // particle updates by the integrator
+  std::uint64_t pin_updates = 0;           // prescribed-motion updates of pinned particles
+  std::uint64_t collision_tests = 0;       // particle-against-obstacle tests
+  std::uint64_t obstacles_culled = 0;      // obstacle-cloth pairs skipped by bounding boxes
+  std::uint64_t sleeping_skips = 0;        // cloth-frames not stepped because asleep
+  std::uint64_t rejected_steps = 0;        // dopri5 steps rejected by the error control
+};
+
+struct Energy {
+  double kinetic = 0.0;  // J, sum 1/2 m |v|^2
+  double elastic = 0.0;  // J, sum over springs 1/2 k (L - L0)^2
+  double gravity = 0.0;  // J, sum -m g . x
+  double total() const { return kinetic + elastic + gravity; }
+};
+
+struct FrameReport {
+  int substeps = 0;          // steps taken by the busiest cloth
+  double dt = 0.0;           // s, last step size used
+  std::vector<ClothId> diverged;  // cloths found diverged during this frame
+};
+
+class Simulation {
+ public:
+  Simulation();
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  // --- cloths ---
+  ClothId add_cloth(const ClothSpec& spec);
+  void reset_cloth(ClothId id, const ClothSpec& spec);  // rebuild in place, same id
+  void remove_cloth(ClothId id);
+  bool has_cloth(ClothId id) const;
+  std::vector<ClothId> cloth_ids() const;
+  const ClothSpec& spec(ClothId id) const;  // reflects every later parameter change
+  const ClothModel& model(ClothId id) const;
+  const Field3& positions(ClothId id) const;   // (n x 3), m
+  const Field3& velocities(ClothId id) const;  // (n x 3), m/s
+  void set_state(ClothId id, const Field3& positions, const Field3& velocities);
+
+  void set_material(ClothId id, const Material& material);
+  void set_forces(ClothId id, const ExternalForces& forces);
+  void set_particle_mass(ClothId id, double mass);
+
+  // --- pins and grabs ---
+  void pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity = Vec3::Zero());
+  void pin_at_rest(ClothId id, int particle);  // pin where it is now, at rest
+  void set_pin_preset(ClothId id, PinPreset preset);  // replaces all pins
+  void unpin(ClothId id, int particle);
+  void unpin_all(ClothId id);
+  void grab(ClothId id, int particle, const Vec3& target);
+  void release(ClothId id, int particle);
+  const std::vector<Pin>& pins(ClothId id) const;  // sorted by particle
+
+  // --- obstacles ---
+  ObstacleId add_obstacle(const Obstacle& obstacle);
+  void update_obstacle(ObstacleId id, const Obstacle& obstacle);
+  void remove_obstacle(ObstacleId id);
+  bool has_obstacle(ObstacleId id) const;
+  const Obstacle& obstacle(ObstacleId id) const;
+  std::vector<ObstacleId> obstacle_ids() const;
+
+  // --- time stepping ---
+  void set_stepping(const Stepping& stepping);
+  const Stepping& stepping() const;
+  // Advances every awake cloth by `duration` seconds and moves the obstacles.
+  FrameReport advance(double duration);
+  double time() const;  // s
+  // The current stable-step estimate of a cloth for the current method.
+  const StabilityEstimate& stability(ClothId id) const;
+  // Steps per frame of `duration` that the current settings give for this cloth.
+  int substeps_for(ClothId id, double duration) const;
+
+  // --- numerical health ---
+  const ClothHealth& health(ClothId id) const;
+  // Puts the cloth back to its state at the end of its last healthy frame and clears the flag.
+  void restore_last_good(ClothId id);
+  void set_health_limits(const HealthLimits& limits);
+  const HealthLimits& health_limits() const;
+
+  // --- sleeping ---
+  void set_sleep(const SleepSettings& settings);
+  const SleepSettings& sleep_settings() const;
+  bool asleep(ClothId id) const;
+  void wake(ClothId id);
+
+  // --- measurements ---
+  Energy energy(ClothId id) const;
+  double max_strain(ClothId id) const;  // largest |L - L0| / L0 over structural springs
+  Aabb cloth_bounds(ClothId id) const;
+  const WorkCounters& counters() const;
+  void reset_counters();
+
+  // --- threads ---
+  // Work is split across executor->concurrency() tasks for cloths of at least
+  // min_parallel_particles particles. The executor must outlive the simulation or be reset.
+  void set_executor(Executor* executor, int min_parallel_particles = 4096);
+
+  // --- snapshots: the whole simulated world, for restore ---
+  struct Snapshot;
+  std::shared_ptr<const Snapshot> snapshot() const;
+  void restore(const Snapshot& snapshot);
+
+ private:
+  struct World;
+  std::unique_ptr<World> m_world;
+};
+
+}  // namespace drape

@@ -1,0 +1,33 @@
+#pragma once
+// Estimates of the largest stable time step of a cloth.
+//
+// Linearised about its rest state, the lattice obeys M x'' = -K x - C x' with M = m I. On the
+// infinite lattice a Fourier mode exp(i theta . (i, j)) decouples into 3x3 blocks
+//   K(theta) = sum_f k_f n_f n_f^T 2 (1 - cos(theta . d_f)) + tension terms,
+// and the finite cloth's spectrum lies inside the infinite lattice's (removing springs and
+// pinning particles only lowers eigenvalues), so max_theta lambda_max(K(theta)) / m bounds
+// omega_max^2 from above. For each sampled mode we take omega^2 = lambda / m and its damping
+// rate gamma = (e^T C(theta) e) / m + (c_d + c_w) / m, and find the largest h for which the
+// method's amplification matrix on x'' = -omega^2 x - gamma x' has spectral radius <= 1.
+// Undamped, this reproduces the textbook limits omega h <= 2 sqrt(2) (RK4) and omega h < 2
+// (symplectic Euler, velocity Verlet); explicit Euler is then unstable for every h > 0.
+
+#include "drape/core/cloth.hpp"
+#include "drape/core/integrator.hpp"
+
+namespace drape {
+
+struct StabilityEstimate {
+  double omega_max = 0.0;  // rad/s, bound on the highest natural frequency
+  double gamma_max = 0.0;  // 1/s, damping rate of the stiffest mode
+  double stable_dt = 0.0;  // s, 0 if the method is unstable for every step (explicit Euler, undamped)
+};
+
+// strain: the largest current spring strain (L - L0) / L0 >= 0, which adds the tension
+// (geometric) stiffness k * strain / (1 + strain) across each spring.
+StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain = 0.0);
+
+// Spectral radius of one step of size h of the method on x'' = -omega^2 x - gamma x'.
+double amplification(Method method, double omega, double gamma, double h);
+
+}  // namespace drape

@@ -1,0 +1,126 @@
+#include "drape/core/cloth.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace drape {
+namespace {
+
+constexpr int kMaxSide = 4096;
+
+// Orthonormal in-plane axes (u, v') with v' = v - (v . u) u, normalised.
+std::pair<Vec3, Vec3> plane_axes(const ClothSpec& spec) {
+  const Vec3 u = spec.u_axis.normalized();
+  const Vec3 v = (spec.v_axis - spec.v_axis.dot(u) * u).normalized();
+  return {u, v};
+}
+
+}  // namespace
+
+std::string_view pin_preset_name(PinPreset preset) {
+  switch (preset) {
+    case PinPreset::none: return "none";
+    case PinPreset::top_corners: return "top_corners";
+    case PinPreset::top_edge: return "top_edge";
+    case PinPreset::nail: return "nail";
+  }
+  return "none";
+}
+
+std::optional<PinPreset> parse_pin_preset(std::string_view name) {
+  for (PinPreset preset : {PinPreset::none, PinPreset::top_corners, PinPreset::top_edge, PinPreset::nail}) {
+    if (name == pin_preset_name(preset)) return preset;
+  }
+  return std::nullopt;
+}
+
+std::string validate(const ClothSpec& spec, long max_particles) {
+  std::ostringstream out;
+  const auto positive = [](double x, double hi) { return std::isfinite(x) && x > 0.0 && x <= hi; };
+  if (!positive(spec.width, 1e4) || !positive(spec.height, 1e4)) {
+    out << "width and height must be finite numbers in (0, 1e4] m";
+  } else if (spec.nx < 1 || spec.ny < 1 || spec.nx > kMaxSide || spec.ny > kMaxSide || spec.nx * spec.ny < 2) {
+    out << "nx and ny must be whole numbers in [1, " << kMaxSide << "] with at least 2 particles, got " << spec.nx
+        << " x " << spec.ny;
+  } else if (max_particles > 0 && static_cast<long>(spec.nx) * spec.ny > max_particles) {
+    out << "cloth of " << spec.nx << " x " << spec.ny << " = " << static_cast<long>(spec.nx) * spec.ny
+        << " particles is over the limit of " << max_particles;
+  } else if (!spec.origin.allFinite() || spec.origin.norm() > 1e6) {
+    out << "origin must be finite and within 1e6 m";
+  } else if (!spec.u_axis.allFinite() || !spec.v_axis.allFinite() || spec.u_axis.norm() < 1e-9 ||
+             spec.v_axis.norm() < 1e-9 || spec.u_axis.normalized().cross(spec.v_axis.normalized()).norm() < 1e-6) {
+    out << "u_axis and v_axis must be finite, non-zero and not parallel";
+  } else if (spec.areal_density != 0.0 && !positive(spec.areal_density, 1e6)) {
+    out << "areal_density must be a finite number in (0, 1e6] kg/m^2 (or 0 to use particle_mass)";
+  } else if (spec.areal_density == 0.0 && !positive(spec.particle_mass, 1e6)) {
+    out << "particle_mass must be a finite number in (0, 1e6] kg, got " << spec.particle_mass;
+  } else if (auto material = validate(spec.material); !material.empty()) {
+    out << material;
+  } else if (auto forces = validate(spec.forces); !forces.empty()) {
+    out << forces;
+  }
+  return out.str();
+}
+
+void apply_material(ClothModel& model, const Material& material) {
+  for (SpringFamily& family : model.springs) {
+    const SpringCoefficients& s = family.type == SpringType::structural ? material.structural
+                                  : family.type == SpringType::shear    ? material.shear
+                                                                        : material.flex;
+    family.stiffness = s.stiffness;
+    family.damping = s.damping;
+  }
+}
+
+ClothModel make_cloth_model(const ClothSpec& spec) {
+  ClothModel m;
+  m.nx = spec.nx;
+  m.ny = spec.ny;
+  // A single row or column is a chain; its other spacing is unused but kept finite.
+  m.cell_u = spec.nx > 1 ? spec.width / (spec.nx - 1) : spec.width;
+  m.cell_v = spec.ny > 1 ? spec.height / (spec.ny - 1) : spec.height;
+  m.mass = spec.areal_density > 0.0 ? spec.areal_density * spec.width * spec.height / (spec.nx * spec.ny)
+                                    : spec.particle_mass;
+  const double diagonal = std::hypot(m.cell_u, m.cell_v);
+  m.springs = {{
+      {1, 0, SpringType::structural, m.cell_u},
+      {0, 1, SpringType::structural, m.cell_v},
+      {1, 1, SpringType::shear, diagonal},
+      {-1, 1, SpringType::shear, diagonal},
+      {2, 0, SpringType::flex, 2.0 * m.cell_u},
+      {0, 2, SpringType::flex, 2.0 * m.cell_v},
+  }};
+  apply_material(m, spec.material);
+  m.forces = spec.forces;
+  return m;
+}
+
+Field3 initial_positions(const ClothSpec& spec) {
+  const auto [u, v] = plane_axes(spec);
+  const ClothModel m = make_cloth_model(spec);
+  Field3 x(static_cast<Eigen::Index>(spec.nx) * spec.ny, 3);
+  for (int j = 0; j < spec.ny; ++j) {
+    for (int i = 0; i < spec.nx; ++i) {
+      const Vec3 p = spec.origin + (m.cell_u * i) * u + (m.cell_v * j) * v;
+      x.row(j * spec.nx + i) = p.transpose().array();
+    }
+  }
+  return x;
+}
+
+std::vector<int> pin_preset_particles(PinPreset preset, int nx, int ny) {
+  const int top = (ny - 1) * nx;
+  switch (preset) {
+    case PinPreset::none: return {};
+    case PinPreset::top_corners: return nx > 1 ? std::vector<int>{top, top + nx - 1} : std::vector<int>{top};
+    case PinPreset::nail: return {top + (nx - 1) / 2};
+    case PinPreset::top_edge: {
+      std::vector<int> row(nx);
+      for (int i = 0; i < nx; ++i) row[i] = top + i;
+      return row;
+    }
+  }
+  return {};
+}
+
+}  // namespace drape

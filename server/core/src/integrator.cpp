@@ -1,0 +1,57 @@
+#include "drape/core/integrator.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace drape {
+
+std::string_view method_name(Method method) {
+  switch (method) {
+    case Method::explicit_euler: return "explicit_euler";
+    case Method::symplectic_euler: return "symplectic_euler";
+    case Method::velocity_verlet: return "velocity_verlet";
+    case Method::rk4: return "rk4";
+    case Method::dopri5: return "dopri5";
+  }
+  return "rk4";
+}
+
+const std::vector<Method>& all_methods() {
+  static const std::vector<Method> methods = {Method::explicit_euler, Method::symplectic_euler,
+                                              Method::velocity_verlet, Method::rk4, Method::dopri5};
+  return methods;
+}
+
+std::optional<Method> parse_method(std::string_view name) {
+  for (Method method : all_methods()) {
+    if (name == method_name(method)) return method;
+  }
+  return std::nullopt;
+}
+
+int method_order(Method method) {
+  switch (method) {
+    case Method::explicit_euler:
+    case Method::symplectic_euler: return 1;
+    case Method::velocity_verlet: return 2;
+    case Method::rk4: return 4;
+    case Method::dopri5: return 5;
+  }
+  return 0;
+}
+
+std::string validate(const Stepping& stepping) {
+  std::ostringstream out;
+  if (!std::isfinite(stepping.dt) || stepping.dt <= 0.0 || stepping.dt > 1.0) {
+    out << "dt must be a finite number in (0, 1] s, got " << stepping.dt;
+  } else if (!std::isfinite(stepping.safety) || stepping.safety <= 0.0 || stepping.safety > 1.0) {
+    out << "safety must be a number in (0, 1], got " << stepping.safety;
+  } else if (!std::isfinite(stepping.tolerance) || stepping.tolerance < 1e-14 || stepping.tolerance > 1.0) {
+    out << "tolerance must be a number in [1e-14, 1], got " << stepping.tolerance;
+  } else if (stepping.max_substeps < 1 || stepping.max_substeps > 10000000) {
+    out << "max_substeps must be in [1, 1e7], got " << stepping.max_substeps;
+  }
+  return out.str();
+}
+
+}  // namespace drape

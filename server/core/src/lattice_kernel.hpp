@@ -1,0 +1,235 @@
+#pragma once
+// The force kernel: accelerations of a cloth lattice, one row at a time.
+//
+// Every force element (a spring, or a triangle of the aerodynamic wind model) is owned by its
+// lowest lattice row j and touches rows j .. j+2 at most. Streaming rows upwards, row j first
+// computes the elements it owns into a ring of three row buffers, then sums, for each of its
+// particles, the elements it owns and those owned by rows j-1 and j-2 (still in the ring).
+// The sum for a particle always runs over the same elements in the same order, so a band of
+// rows computed by another thread, or in another order, gives bit-identical results. A band
+// starting at row r0 first recomputes the elements of rows r0-2 and r0-1 that reach into it.
+//
+// Ring rows are padded with zeros on both sides and hold zeros where a family has no spring,
+// so the sum over all families is one loop over the whole row with no bounds cases.
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "drape/core/cloth.hpp"
+#include "drape/core/types.hpp"
+
+namespace drape::detail {
+
+constexpr int kRingDepth = 3;      // element rows j-2, j-1, j
+constexpr int kAeroTriangles = 2;  // per lattice quad
+constexpr int kPad = 2;            // zero guard entries each side of a ring row (|di| <= 2)
+
+// Where row j of a 3-component field lives: base[c] + (j & mask) * stride. A whole field has
+// mask = -1 (all rows); a ring of 2^k rows has mask = 2^k - 1.
+struct RowSource {
+  const double* base[3];
+  long stride;
+  int mask;
+  const double* row(int c, int j) const { return base[c] + static_cast<long>(j & mask) * stride; }
+};
+inline RowSource rows_of(const Field3& f, int nx) {
+  return {{f.col(0).data(), f.col(1).data(), f.col(2).data()}, nx, -1};
+}
+
+// Raw pointers to the three components of a whole field.
+struct MutableFieldView {
+  double* c[3];
+};
+inline MutableFieldView mutable_view(Field3& f) {
+  return {{f.col(0).data(), f.col(1).data(), f.col(2).data()}};
+}
+
+// Row buffers of one task for one evaluation stream, allocated once for a lattice width nx.
+class KernelScratch {
+ public:
+  void resize(int nx) {
+    m_nx = nx;
+    m_stride = nx + 2 * kPad;
+    const int rows = kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + 1 + 3;
+    m_storage.assign(static_cast<std::size_t>(rows) * m_stride, 0.0);
+  }
+  int nx() const { return m_nx; }
+  // Force on the first particle of family f's spring starting at (i, j), for slot = j % 3.
+  double* spring(int slot, int family, int comp) { return row((slot * kSpringFamilies + family) * 3 + comp); }
+  // Force on each vertex of triangle t of quad (i, j).
+  double* aero(int slot, int triangle, int comp) {
+    return row(kRingDepth * kSpringFamilies * 3 + (slot * kAeroTriangles + triangle) * 3 + comp);
+  }
+  const double* zeros() { return row(kRingDepth * (kSpringFamilies + kAeroTriangles) * 3); }
+  double* accel(int comp) { return row(kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + 1 + comp); }
+
+ private:
+  double* row(int k) { return m_storage.data() + static_cast<std::size_t>(k) * m_stride + kPad; }
+  int m_nx = 0;
+  int m_stride = 0;
+  std::vector<double> m_storage;
+};
+
+// Springs of one family starting in row j, i in [lo, hi): force on the first particle,
+//   f = s d,  d = x_q - x_p,  L = |d|,  s = (k (L - L0) + c (v_q - v_p) . d / L) / L.
+inline void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
+                       double* __restrict fx, double* __restrict fy, double* __restrict fz) {
+  const double* __restrict xpx = x.row(0, j);
+  const double* __restrict xpy = x.row(1, j);
+  const double* __restrict xpz = x.row(2, j);
+  const double* __restrict xqx = x.row(0, j + fam.dj) + fam.di;
+  const double* __restrict xqy = x.row(1, j + fam.dj) + fam.di;
+  const double* __restrict xqz = x.row(2, j + fam.dj) + fam.di;
+  const double* __restrict vpx = v.row(0, j);
+  const double* __restrict vpy = v.row(1, j);
+  const double* __restrict vpz = v.row(2, j);
+  const double* __restrict vqx = v.row(0, j + fam.dj) + fam.di;
+  const double* __restrict vqy = v.row(1, j + fam.dj) + fam.di;
+  const double* __restrict vqz = v.row(2, j + fam.dj) + fam.di;
+  const double k = fam.stiffness;
+  const double c = fam.damping;
+  const double rest = fam.rest_length;
+  for (int i = lo; i < hi; ++i) {
+    const double dx = xqx[i] - xpx[i];
+    const double dy = xqy[i] - xpy[i];
+    const double dz = xqz[i] - xpz[i];
+    const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
+    // A zero-length spring has no direction: it exerts no force (never happens in a healthy cloth).
+    const double inv_length = length > 0.0 ? 1.0 / length : 0.0;
+    const double closing = (vqx[i] - vpx[i]) * dx + (vqy[i] - vpy[i]) * dy + (vqz[i] - vpz[i]) * dz;
+    const double s = (k * (length - rest) + c * closing * inv_length) * inv_length;
+    fx[i] = s * dx;
+    fy[i] = s * dy;
+    fz[i] = s * dz;
+  }
+}
+
+// Aerodynamic wind on the two triangles of each quad (i, j), i in [0, nx-1):
+//   A = (p00, p10, p11), B = (p00, p11, p01),  N = (b - a) x (c - a) = 2 area * n,
+//   F = c_a area ((u - v_tri) . n) n = c_a ((u - v_tri) . N) N / (2 |N|), a third per vertex.
+inline void aero_row(const Wind& wind, const RowSource& x, const RowSource& v, int nx, int j, KernelScratch& s,
+                     int slot) {
+  const double third_coefficient = wind.coefficient / 6.0;  // c_a / (2 * 3 vertices)
+  for (int t = 0; t < kAeroTriangles; ++t) {
+    double* __restrict fx = s.aero(slot, t, 0);
+    double* __restrict fy = s.aero(slot, t, 1);
+    double* __restrict fz = s.aero(slot, t, 2);
+    // Vertices as (row, column offset): A = (j,0) (j,1) (j+1,1); B = (j,0) (j+1,1) (j+1,0).
+    const int b_row = t == 0 ? j : j + 1;
+    const int c_row = j + 1;
+    const int c_shift = t == 0 ? 1 : 0;
+    const double* ax[3] = {x.row(0, j), x.row(1, j), x.row(2, j)};
+    const double* av[3] = {v.row(0, j), v.row(1, j), v.row(2, j)};
+    const double* bx[3] = {x.row(0, b_row) + 1, x.row(1, b_row) + 1, x.row(2, b_row) + 1};
+    const double* bv[3] = {v.row(0, b_row) + 1, v.row(1, b_row) + 1, v.row(2, b_row) + 1};
+    const double* cx[3] = {x.row(0, c_row) + c_shift, x.row(1, c_row) + c_shift, x.row(2, c_row) + c_shift};
+    const double* cv[3] = {v.row(0, c_row) + c_shift, v.row(1, c_row) + c_shift, v.row(2, c_row) + c_shift};
+    for (int i = 0; i < nx - 1; ++i) {
+      const double ex = bx[0][i] - ax[0][i], ey = bx[1][i] - ax[1][i], ez = bx[2][i] - ax[2][i];
+      const double gx = cx[0][i] - ax[0][i], gy = cx[1][i] - ax[1][i], gz = cx[2][i] - ax[2][i];
+      const double nxv = ey * gz - ez * gy;
+      const double nyv = ez * gx - ex * gz;
+      const double nzv = ex * gy - ey * gx;
+      const double norm = std::sqrt(nxv * nxv + nyv * nyv + nzv * nzv);
+      const double ux = wind.velocity.x() - (av[0][i] + bv[0][i] + cv[0][i]) / 3.0;
+      const double uy = wind.velocity.y() - (av[1][i] + bv[1][i] + cv[1][i]) / 3.0;
+      const double uz = wind.velocity.z() - (av[2][i] + bv[2][i] + cv[2][i]) / 3.0;
+      const double flux = ux * nxv + uy * nyv + uz * nzv;
+      const double scale = norm > 0.0 ? third_coefficient * flux / norm : 0.0;
+      fx[i] = scale * nxv;
+      fy[i] = scale * nyv;
+      fz[i] = scale * nzv;
+    }
+  }
+}
+
+inline bool has_aero(const ClothModel& m) {
+  return m.forces.wind.model == WindModel::aerodynamic && m.forces.wind.coefficient > 0.0;
+}
+inline bool has_viscous_wind(const ClothModel& m) {
+  return m.forces.wind.model == WindModel::viscous && m.forces.wind.coefficient > 0.0;
+}
+inline int family_lo(const SpringFamily& f) { return std::max(0, -f.di); }
+inline int family_hi(const SpringFamily& f, int nx) { return nx - std::max(0, f.di); }
+
+// Computes the elements owned by row j that reach row `first_needed` or above.
+inline void row_elements(const ClothModel& m, const RowSource& x, const RowSource& v, int j, int first_needed,
+                         KernelScratch& s) {
+  const int slot = j % kRingDepth;
+  for (int f = 0; f < kSpringFamilies; ++f) {
+    const SpringFamily& fam = m.springs[f];
+    if (j + fam.dj >= m.ny || j + fam.dj < first_needed) continue;
+    spring_row(fam, x, v, j, family_lo(fam), family_hi(fam, m.nx), s.spring(slot, f, 0), s.spring(slot, f, 1),
+               s.spring(slot, f, 2));
+  }
+  if (has_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) aero_row(m.forces.wind, x, v, m.nx, j, s, slot);
+}
+
+// a = F / m + g for row j, F the sum of the six spring families (out of row j: +f, into row j
+// from row j - dj: -f), the aerodynamic triangles of quad rows j and j-1, viscous wind
+// c_w (u - v) and global damping -c_d v. Writes s.accel().
+template <bool kAero, bool kViscous>
+void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScratch& s) {
+  const int nx = m.nx;
+  const int slot = j % kRingDepth;
+  const double inv_mass = 1.0 / m.mass;
+  const double cd = m.forces.damping;
+  const double cw = kViscous ? m.forces.wind.coefficient : 0.0;
+  const double* zeros = s.zeros();
+  for (int c = 0; c < 3; ++c) {
+    const double* out[kSpringFamilies];
+    const double* in[kSpringFamilies];
+    for (int f = 0; f < kSpringFamilies; ++f) {
+      const SpringFamily& fam = m.springs[f];
+      out[f] = j + fam.dj < m.ny ? s.spring(slot, f, c) : zeros;
+      in[f] = (j - fam.dj >= 0 ? s.spring((j - fam.dj) % kRingDepth, f, c) : zeros) - fam.di;
+    }
+    const double* aa = kAero && j + 1 < m.ny ? s.aero(slot, 0, c) : zeros;  // quad row j
+    const double* ab = kAero && j + 1 < m.ny ? s.aero(slot, 1, c) : zeros;
+    const double* pa = kAero && j >= 1 ? s.aero((j - 1) % kRingDepth, 0, c) : zeros;  // quad row j-1
+    const double* pb = kAero && j >= 1 ? s.aero((j - 1) % kRingDepth, 1, c) : zeros;
+    const double g = m.forces.gravity[c];
+    const double u = kViscous ? m.forces.wind.velocity[c] : 0.0;
+    const double* __restrict vr = v.row(c, j);
+    double* __restrict a = s.accel(c);
+    // The output row is never one of the input rows: no dependence between iterations.
+#pragma GCC ivdep
+    for (int i = 0; i < nx; ++i) {
+      double f = (out[0][i] + out[1][i] + out[2][i] + out[3][i] + out[4][i] + out[5][i]) -
+                 (in[0][i] + in[1][i] + in[2][i] + in[3][i] + in[4][i] + in[5][i]);
+      if constexpr (kAero) {
+        // p00 of quad i (A, B), p10 of quad i-1 (A); p11 of quad i-1 below (A, B), p01 of quad i below (B).
+        f += (aa[i] + ab[i] + aa[i - 1]) + (pa[i - 1] + pb[i - 1] + pb[i]);
+      }
+      if constexpr (kViscous) f += cw * (u - vr[i]);
+      a[i] = (f - cd * vr[i]) * inv_mass + g;
+    }
+  }
+}
+
+inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s) {
+  const bool aero = has_aero(m);
+  const bool viscous = has_viscous_wind(m);
+  if (aero) {
+    viscous ? finish_row_impl<true, true>(m, v, j, s) : finish_row_impl<true, false>(m, v, j, s);
+  } else {
+    viscous ? finish_row_impl<false, true>(m, v, j, s) : finish_row_impl<false, false>(m, v, j, s);
+  }
+}
+
+// Calls sink(j, a) for each row j in [row_begin, row_end), in order, where a[c][i] is the
+// acceleration component c (m/s^2) of particle (i, j) at state (x, v).
+template <class Sink>
+void for_each_acceleration_row(const ClothModel& m, const RowSource& x, const RowSource& v, int row_begin,
+                               int row_end, KernelScratch& s, Sink&& sink) {
+  for (int j = std::max(0, row_begin - 2); j < row_begin; ++j) row_elements(m, x, v, j, row_begin, s);
+  const double* a[3] = {s.accel(0), s.accel(1), s.accel(2)};
+  for (int j = row_begin; j < row_end; ++j) {
+    row_elements(m, x, v, j, j, s);
+    finish_row(m, v, j, s);
+    sink(j, a);
+  }
+}
+
+}  // namespace drape::detail

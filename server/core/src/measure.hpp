@@ -1,0 +1,72 @@
+#pragma once
+// Whole-cloth measurements: energy, strain and bounds. Sums run row by row in row order.
+
+#include <algorithm>
+#include <cmath>
+
+#include "drape/core/cloth.hpp"
+#include "drape/core/obstacle.hpp"
+#include "drape/core/simulation.hpp"
+
+namespace drape::detail {
+
+// Calls f(family, p, q) for every spring p -> q of the lattice.
+template <class F>
+void for_each_spring(const ClothModel& m, F&& f) {
+  for (const SpringFamily& fam : m.springs) {
+    for (int j = 0; j + fam.dj < m.ny; ++j) {
+      for (int i = std::max(0, -fam.di); i < m.nx - std::max(0, fam.di); ++i) {
+        f(fam, m.index(i, j), m.index(i + fam.di, j + fam.dj));
+      }
+    }
+  }
+}
+
+inline double spring_length(const Field3& x, int p, int q) { return (x.row(q) - x.row(p)).matrix().norm(); }
+
+// E = sum 1/2 m |v|^2 + sum_springs 1/2 k (L - L0)^2 - sum m g . x
+inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
+  Energy e;
+  e.kinetic = 0.5 * m.mass * v.square().sum();
+  for_each_spring(m, [&](const SpringFamily& fam, int p, int q) {
+    const double stretch = spring_length(x, p, q) - fam.rest_length;
+    e.elastic += 0.5 * fam.stiffness * stretch * stretch;
+  });
+  e.gravity = -m.mass * (x.matrix() * m.forces.gravity).sum();
+  return e;
+}
+
+// A characteristic energy of the cloth: kinetic + elastic + the work of lifting it by its own
+// size, so that relative energy changes mean something even for a cloth starting at rest.
+inline double energy_scale(const ClothModel& m, const Field3& x, const Field3& v) {
+  const Energy e = energy(m, x, v);
+  const double size = std::hypot(m.cell_u * (m.nx - 1), m.cell_v * (m.ny - 1));
+  return e.kinetic + e.elastic + m.mass * m.particle_count() * m.forces.gravity.norm() * size + 1e-300;
+}
+
+// Largest |L - L0| / L0 over the structural springs; NaN if any position is not finite.
+inline double max_structural_strain(const ClothModel& m, const Field3& x) {
+  double worst = 0.0;
+  bool finite = true;
+  for (const SpringFamily& fam : m.springs) {
+    if (fam.type != SpringType::structural) continue;
+    for (int j = 0; j + fam.dj < m.ny; ++j) {
+      for (int i = 0; i < m.nx - fam.di; ++i) {
+        const double strain = std::abs(spring_length(x, m.index(i, j), m.index(i + fam.di, j + fam.dj)) /
+                                           fam.rest_length - 1.0);
+        finite = finite && std::isfinite(strain);
+        worst = std::max(worst, strain);
+      }
+    }
+  }
+  return finite ? worst : std::numeric_limits<double>::quiet_NaN();
+}
+
+inline Aabb bounds(const Field3& x) {
+  Aabb box;
+  box.lo = x.colwise().minCoeff().transpose().matrix();
+  box.hi = x.colwise().maxCoeff().transpose().matrix();
+  return box;
+}
+
+}  // namespace drape::detail

@@ -1,0 +1,114 @@
+#include "drape/core/obstacle.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace drape {
+
+std::string_view obstacle_shape_name(ObstacleShape shape) {
+  switch (shape) {
+    case ObstacleShape::sphere: return "sphere";
+    case ObstacleShape::box: return "box";
+    case ObstacleShape::plane: return "plane";
+  }
+  return "sphere";
+}
+
+std::optional<ObstacleShape> parse_obstacle_shape(std::string_view name) {
+  for (ObstacleShape shape : {ObstacleShape::sphere, ObstacleShape::box, ObstacleShape::plane}) {
+    if (name == obstacle_shape_name(shape)) return shape;
+  }
+  return std::nullopt;
+}
+
+std::string validate(const Obstacle& o) {
+  std::ostringstream out;
+  const ContactParams& c = o.contact;
+  const auto in = [](double x, double lo, double hi) { return std::isfinite(x) && x >= lo && x <= hi; };
+  if (!o.center.allFinite() || o.center.norm() > 1e6) {
+    out << "center must be finite and within 1e6 m";
+  } else if (!o.velocity.allFinite() || o.velocity.norm() > 1e4) {
+    out << "velocity must be finite with magnitude at most 1e4 m/s";
+  } else if (o.shape == ObstacleShape::sphere && !(in(o.radius, 0.0, 1e6) && o.radius > 0.0)) {
+    out << "radius must be a finite number in (0, 1e6] m, got " << o.radius;
+  } else if (o.shape == ObstacleShape::box &&
+             !(o.half_extents.allFinite() && (o.half_extents.array() > 0.0).all() && o.half_extents.maxCoeff() <= 1e6)) {
+    out << "half_extents must be three finite numbers in (0, 1e6] m";
+  } else if (o.shape == ObstacleShape::box &&
+             !(o.rotation.allFinite() && (o.rotation.transpose() * o.rotation - Mat3::Identity()).norm() < 1e-6 &&
+               o.rotation.determinant() > 0.0)) {
+    out << "rotation must be a proper rotation";
+  } else if (o.shape == ObstacleShape::plane && !(o.normal.allFinite() && std::abs(o.normal.norm() - 1.0) < 1e-6)) {
+    out << "normal must be a unit vector";
+  } else if (!in(c.static_friction, 0.0, 100.0) || !in(c.kinetic_friction, 0.0, c.static_friction)) {
+    out << "friction must satisfy 0 <= kinetic <= static <= 100";
+  } else if (!in(c.restitution, 0.0, 1.0)) {
+    out << "restitution must be in [0, 1], got " << c.restitution;
+  } else if (!in(c.relaxation, 0.0, 1.0)) {
+    out << "relaxation must be in [0, 1], got " << c.relaxation;
+  }
+  return out.str();
+}
+
+Aabb bounds(const Obstacle& o) {
+  Aabb box;
+  switch (o.shape) {
+    case ObstacleShape::sphere:
+      box.lo = o.center.array() - o.radius;
+      box.hi = o.center.array() + o.radius;
+      break;
+    case ObstacleShape::box: {
+      const Vec3 reach = o.rotation.cwiseAbs() * o.half_extents;
+      box.lo = o.center - reach;
+      box.hi = o.center + reach;
+      break;
+    }
+    case ObstacleShape::plane:
+      box.lo = Vec3::Constant(-std::numeric_limits<double>::infinity());
+      box.hi = Vec3::Constant(std::numeric_limits<double>::infinity());
+      break;
+  }
+  return box;
+}
+
+std::optional<Penetration> penetration(const Obstacle& o, const Vec3& p) {
+  switch (o.shape) {
+    case ObstacleShape::sphere: {
+      const Vec3 r = p - o.center;
+      const double r2 = r.squaredNorm();
+      if (r2 >= o.radius * o.radius) return std::nullopt;
+      const double distance = std::sqrt(r2);
+      // At the very centre any direction is nearest; push up.
+      const Vec3 n = distance > 0.0 ? Vec3(r / distance) : Vec3(0.0, 1.0, 0.0);
+      return Penetration{o.center + o.radius * n, n, o.radius - distance};
+    }
+    case ObstacleShape::box: {
+      const Vec3 q = o.rotation.transpose() * (p - o.center);  // box frame
+      const Vec3 gap = o.half_extents - q.cwiseAbs();            // > 0 on every axis when inside
+      if ((gap.array() <= 0.0).any()) return std::nullopt;
+      Eigen::Index axis = 0;
+      gap.minCoeff(&axis);  // the nearest face
+      const double side = q[axis] < 0.0 ? -1.0 : 1.0;
+      Vec3 surface = q;
+      surface[axis] = side * o.half_extents[axis];
+      return Penetration{o.center + o.rotation * surface, side * o.rotation.col(axis), gap[axis]};
+    }
+    case ObstacleShape::plane: {
+      const double height = o.normal.dot(p - o.center);
+      if (height >= 0.0) return std::nullopt;
+      return Penetration{p - height * o.normal, o.normal, -height};
+    }
+  }
+  return std::nullopt;
+}
+
+bool may_touch(const Obstacle& o, const Aabb& box) {
+  if (o.shape != ObstacleShape::plane) return bounds(o).overlaps(box);
+  // The box corner deepest along -n decides: is it below the plane?
+  Vec3 deepest;
+  for (int c = 0; c < 3; ++c) deepest[c] = o.normal[c] > 0.0 ? box.lo[c] : box.hi[c];
+  return o.normal.dot(deepest - o.center) < 0.0;
+}
+
+}  // namespace drape

@@ -1,0 +1,631 @@
+#include "drape/core/simulation.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "contact.hpp"
+#include "measure.hpp"
+#include "stepper.hpp"
+
+namespace drape {
+namespace {
+
+// Per-band results of the pass that follows every step.
+struct BandResult {
+  double max_speed2 = 0.0;   // m^2/s^2, NaN-aware: stays NaN once seen
+  bool finite = true;
+  std::uint64_t tests = 0;   // particle-obstacle tests
+  std::uint64_t contacts = 0;
+  Aabb box;
+};
+
+std::string format_reason(const char* what, double value, const char* unit, double limit) {
+  char text[160];
+  std::snprintf(text, sizeof text, "%s %.3g%s above the limit of %.3g%s", what, value, unit, limit, unit);
+  return text;
+}
+
+}  // namespace
+
+// The persistent state of one cloth: what a snapshot keeps.
+struct ClothData {
+  ClothSpec spec;
+  ClothModel model;
+  Field3 x, v;                  // (n x 3) positions (m) and velocities (m/s)
+  std::vector<Pin> pins;        // sorted by particle
+  ClothHealth health;
+  StabilityEstimate stability;
+  double stability_strain = 0.0;  // the strain the estimate assumed
+  bool asleep = false;
+  double calm_time = 0.0;       // s the cloth has been below the sleep speed
+  double max_speed = 0.0;       // m/s after the last step
+  Aabb sleep_box;               // bounds when it fell asleep
+  Field3 good_x, good_v;        // state at the end of the last healthy frame
+  double dopri_h = 0.0;         // s, next dopri5 step to try (0: start from stepping.dt)
+};
+
+struct ClothEntry {
+  ClothData data;
+  detail::FreeSpans spans;
+  detail::Workspace ws;
+  std::vector<BandResult> bands;
+};
+
+struct Simulation::Snapshot {
+  std::map<ClothId, ClothData> cloths;
+  std::map<ObstacleId, Obstacle> obstacles;
+  ClothId next_cloth = 0;
+  ObstacleId next_obstacle = 0;
+  double time = 0.0;
+  Stepping stepping;
+};
+
+struct Simulation::World {
+  std::map<ClothId, ClothEntry> cloths;
+  std::map<ObstacleId, Obstacle> obstacles;
+  ClothId next_cloth = 0;
+  ObstacleId next_obstacle = 0;
+  double time = 0.0;
+  Stepping stepping;
+  HealthLimits limits;
+  SleepSettings sleep;
+  WorkCounters counters;
+  Executor* executor = nullptr;
+  int min_parallel_particles = 4096;
+  std::vector<Obstacle> active;  // obstacles touching the cloth being stepped, capacity reserved
+
+  ClothEntry& cloth(ClothId id) {
+    auto it = cloths.find(id);
+    assert(it != cloths.end() && "unknown cloth id");
+    return it->second;
+  }
+  const ClothEntry& cloth(ClothId id) const {
+    auto it = cloths.find(id);
+    assert(it != cloths.end() && "unknown cloth id");
+    return it->second;
+  }
+
+  int bands_for(const ClothModel& m) const {
+    if (executor == nullptr || m.particle_count() < min_parallel_particles) return 1;
+    return std::max(1, std::min(executor->concurrency(), m.ny / 4));
+  }
+
+  // Rebuilds everything derived from a cloth's model, pins and method; wakes it.
+  void refresh(ClothEntry& e) {
+    ClothData& d = e.data;
+    const int bands = bands_for(d.model);
+    e.ws.allocate(d.model.nx, d.model.ny, bands, stepping.method);
+    e.bands.assign(bands, BandResult{});
+    e.spans.build(d.model.nx, d.model.ny, d.pins);
+    d.stability_strain = detail::max_structural_strain(d.model, d.x);
+    if (!std::isfinite(d.stability_strain)) d.stability_strain = 0.0;
+    d.stability = estimate_stability(d.model, stepping.method, d.stability_strain);
+    d.dopri_h = 0.0;
+    wake(e);
+  }
+
+  static void wake(ClothEntry& e) {
+    e.data.asleep = false;
+    e.data.calm_time = 0.0;
+    e.ws.invalidate();
+  }
+
+  void wake_all() {
+    for (auto& [id, e] : cloths) wake(e);
+  }
+
+  // The largest step the settings allow for this cloth, s.
+  double step_cap(const ClothData& d) const {
+    if (stepping.auto_dt && d.stability.stable_dt > 0.0) return std::min(stepping.dt, stepping.safety * d.stability.stable_dt);
+    return stepping.dt;
+  }
+
+  int substeps(const ClothData& d, double duration) const {
+    const double n = std::ceil(duration / step_cap(d) * (1.0 - 1e-12));
+    return static_cast<int>(std::clamp(n, 1.0, static_cast<double>(stepping.max_substeps)));
+  }
+
+  detail::StepContext context(ClothEntry& e) {
+    return {e.data.model, e.data.pins, e.spans, executor, static_cast<int>(e.bands.size()), counters};
+  }
+
+  // Grabbed pins chase their targets: velocity = (target - position) / time constant.
+  static void steer_grabs(ClothData& d) {
+    for (Pin& pin : d.pins) {
+      if (pin.grabbed) pin.velocity = (pin.target - pin.position) / kGrabTimeConstant;
+    }
+  }
+  static void move_pins(ClothData& d, double h) {
+    for (Pin& pin : d.pins) pin.position += h * pin.velocity;
+  }
+
+  // Collisions against the obstacles (as they are at frame time t_end) and the per-step health
+  // check. Returns false if the cloth diverged.
+  bool after_step(ClothEntry& e, double h, double t_end) {
+    ClothData& d = e.data;
+    const int nx = d.model.nx;
+    const int ny = d.model.ny;
+    const int bands = static_cast<int>(e.bands.size());
+    active.clear();
+    if (!obstacles.empty()) {
+      auto bound_rows = [&](int t) {
+        const auto [r0, r1] = detail::band_rows(t, bands, ny);
+        Aabb box;
+        for (int c = 0; c < 3; ++c) {
+          const auto col = d.x.col(c).segment(static_cast<Eigen::Index>(r0) * nx, static_cast<Eigen::Index>(r1 - r0) * nx);
+          box.lo[c] = col.minCoeff();
+          box.hi[c] = col.maxCoeff();
+        }
+        e.bands[t].box = box;
+      };
+      parallel_for(executor, bands, bound_rows);
+      Aabb box = e.bands[0].box;
+      for (const BandResult& b : e.bands) {
+        box.lo = box.lo.cwiseMin(b.box.lo);
+        box.hi = box.hi.cwiseMax(b.box.hi);
+      }
+      for (const auto& [id, o] : obstacles) {
+        Obstacle moved = o;
+        moved.center += t_end * o.velocity;
+        if (may_touch(moved, box)) {
+          active.push_back(moved);
+        } else {
+          ++counters.obstacles_culled;
+        }
+      }
+    }
+    auto check_rows = [&](int t) {
+      const auto [r0, r1] = detail::band_rows(t, bands, ny);
+      BandResult& r = e.bands[t];
+      r.tests = 0;
+      r.contacts = 0;
+      if (!active.empty()) {
+        for (int j = r0; j < r1; ++j) {
+          e.spans.for_row(j, [&](int i0, int i1) {
+            for (int p = j * nx + i0; p < j * nx + i1; ++p) {
+              for (const Obstacle& o : active) {
+                ++r.tests;
+                const Vec3 position = d.x.row(p).transpose();
+                if (auto hit = penetration(o, position)) {
+                  Vec3 x = position;
+                  Vec3 v = d.v.row(p).transpose();
+                  detail::resolve_contact(o, *hit, e.ws.x_out.row(p).transpose(), h, x, v);
+                  d.x.row(p) = x.transpose().array();
+                  d.v.row(p) = v.transpose().array();
+                  ++r.contacts;
+                }
+              }
+            }
+          });
+        }
+      }
+      double m2 = 0.0;
+      const Eigen::Index begin = static_cast<Eigen::Index>(r0) * nx;
+      const Eigen::Index count = static_cast<Eigen::Index>(r1 - r0) * nx;
+      const auto speed2 = d.v.middleRows(begin, count).square().rowwise().sum();
+      m2 = speed2.maxCoeff();
+      r.finite = speed2.allFinite();
+      r.max_speed2 = m2;
+    };
+    parallel_for(executor, bands, check_rows);
+    double max_speed2 = 0.0;
+    bool finite = true;
+    std::uint64_t contacts = 0;
+    for (const BandResult& r : e.bands) {
+      max_speed2 = std::max(max_speed2, r.max_speed2);
+      finite = finite && r.finite;
+      counters.collision_tests += r.tests;
+      contacts += r.contacts;
+    }
+    if (contacts > 0) e.ws.invalidate();  // the cached accelerations no longer match (x, v)
+    d.max_speed = std::sqrt(max_speed2);
+    if (!finite) return diverge(d, t_end, "non-finite velocity");
+    if (d.max_speed > limits.max_speed) {
+      return diverge(d, t_end, format_reason("speed", d.max_speed, " m/s", limits.max_speed));
+    }
+    return true;
+  }
+
+  bool diverge(ClothData& d, double t_offset, std::string reason) {
+    d.health.diverged = true;
+    d.health.time = time + t_offset;
+    d.health.reason = std::move(reason);
+    ++d.health.divergence_count;
+    return false;
+  }
+
+  // A cloth whose energy physics conserves: no damping, no wind, no moving pins, no contact.
+  bool conserves_energy(const ClothData& d) const {
+    const ClothModel& m = d.model;
+    if (m.forces.damping > 0.0) return false;
+    if (m.forces.wind.model != WindModel::none && m.forces.wind.coefficient > 0.0) return false;
+    for (const SpringFamily& f : m.springs) {
+      if (f.damping > 0.0) return false;
+    }
+    for (const Pin& p : d.pins) {
+      if (p.grabbed || p.velocity != Vec3::Zero()) return false;
+    }
+    return obstacles.empty();
+  }
+
+  // Advances one cloth through a frame; returns its step count.
+  int advance_cloth(ClothEntry& e, double duration) {
+    ClothData& d = e.data;
+    const bool check_energy = conserves_energy(d);
+    const double energy_before = check_energy ? detail::energy(d.model, d.x, d.v).total() : 0.0;
+    detail::StepContext ctx = context(e);
+    int steps = 0;
+    bool healthy = true;
+    if (stepping.method == Method::dopri5) {
+      double t = 0.0;
+      const double cap = step_cap(d);
+      double h = d.dopri_h > 0.0 ? std::min(d.dopri_h, cap) : cap;
+      while (t < duration && healthy && steps < stepping.max_substeps) {
+        const double step = std::min(h, duration - t);
+        steer_grabs(d);
+        double h_next = step;
+        if (detail::step_dopri5(ctx, e.ws, d.x, d.v, step, stepping.tolerance, h_next)) {
+          t += step;
+          move_pins(d, step);
+          healthy = after_step(e, step, t);
+          ++steps;
+          // Keep the controller's proposal unless the step was cut short by the frame's end.
+          h = std::min(cap, step < h ? std::max(h_next, h) : h_next);
+        } else {
+          h = h_next;
+          if (!(h > 1e-14)) healthy = diverge(d, t, "dopri5 step size underflow");
+        }
+      }
+      d.dopri_h = h;
+    } else {
+      const int n = substeps(d, duration);
+      const double h = duration / n;
+      for (int k = 0; k < n && healthy; ++k) {
+        steer_grabs(d);
+        detail::step_fixed(stepping.method, ctx, e.ws, d.x, d.v, h);
+        move_pins(d, h);
+        healthy = after_step(e, h, (k + 1) * h);
+        ++steps;
+      }
+    }
+    if (healthy) healthy = check_frame(d, duration, check_energy, energy_before);
+    if (healthy) {
+      d.good_x = d.x;
+      d.good_v = d.v;
+      update_sleep(e, duration);
+    }
+    return steps;
+  }
+
+  // Checks done once per frame: strain (also catching non-finite positions) and, for an
+  // energy-conserving cloth, energy growth.
+  bool check_frame(ClothData& d, double duration, bool check_energy, double energy_before) {
+    const double strain = detail::max_structural_strain(d.model, d.x);
+    if (!std::isfinite(strain)) return diverge(d, duration, "non-finite position");
+    if (strain > limits.max_strain) return diverge(d, duration, format_reason("strain", strain, "", limits.max_strain));
+    if (check_energy) {
+      const double after = detail::energy(d.model, d.x, d.v).total();
+      const double scale = detail::energy_scale(d.model, d.x, d.v);
+      const double growth = (after - energy_before) / scale;
+      if (growth > limits.energy_growth) {
+        return diverge(d, duration, format_reason("energy growth", growth * 100.0, " %", limits.energy_growth * 100.0));
+      }
+    }
+    // In auto mode keep the estimate honest as tension builds up.
+    if (stepping.auto_dt && strain > 1.1 * d.stability_strain + 1e-6) {
+      d.stability_strain = strain;
+      d.stability = estimate_stability(d.model, stepping.method, strain);
+    }
+    return true;
+  }
+
+  bool moving_obstacle_near(const Aabb& box, double duration) const {
+    for (const auto& [id, o] : obstacles) {
+      if (o.velocity == Vec3::Zero()) continue;
+      Obstacle swept = o;  // conservative: grow the cloth box by the distance moved this frame
+      Aabb grown = box;
+      grown.lo.array() -= o.velocity.norm() * duration;
+      grown.hi.array() += o.velocity.norm() * duration;
+      if (may_touch(swept, grown)) return true;
+    }
+    return false;
+  }
+
+  void update_sleep(ClothEntry& e, double duration) {
+    ClothData& d = e.data;
+    bool calm = sleep.enabled && d.max_speed < sleep.speed;
+    for (const Pin& p : d.pins) calm = calm && !p.grabbed && p.velocity == Vec3::Zero();
+    if (calm && !obstacles.empty()) calm = !moving_obstacle_near(detail::bounds(d.x), duration);
+    d.calm_time = calm ? d.calm_time + duration : 0.0;
+    if (d.calm_time >= sleep.duration) {
+      d.asleep = true;
+      d.sleep_box = detail::bounds(d.x);
+    }
+  }
+};
+
+Simulation::Simulation() : m_world(std::make_unique<World>()) {}
+Simulation::~Simulation() = default;
+
+ClothId Simulation::add_cloth(const ClothSpec& spec) {
+  const ClothId id = m_world->next_cloth++;
+  m_world->cloths[id];
+  reset_cloth(id, spec);
+  return id;
+}
+
+void Simulation::reset_cloth(ClothId id, const ClothSpec& spec) {
+  assert(validate(spec).empty());
+  ClothEntry& e = m_world->cloth(id);
+  ClothData& d = e.data;
+  d.spec = spec;
+  d.model = make_cloth_model(spec);
+  d.x = initial_positions(spec);
+  d.v = Field3::Zero(d.x.rows(), 3);
+  d.health = ClothHealth{};  // a rebuilt cloth starts healthy
+  d.pins.clear();
+  for (int p : pin_preset_particles(spec.pins, spec.nx, spec.ny)) d.pins.push_back({p, d.x.row(p).transpose()});
+  d.good_x = d.x;
+  d.good_v = d.v;
+  m_world->refresh(e);
+}
+
+void Simulation::remove_cloth(ClothId id) { m_world->cloths.erase(id); }
+bool Simulation::has_cloth(ClothId id) const { return m_world->cloths.count(id) > 0; }
+
+std::vector<ClothId> Simulation::cloth_ids() const {
+  std::vector<ClothId> ids;
+  for (const auto& [id, e] : m_world->cloths) ids.push_back(id);
+  return ids;
+}
+
+const ClothSpec& Simulation::spec(ClothId id) const { return m_world->cloth(id).data.spec; }
+const ClothModel& Simulation::model(ClothId id) const { return m_world->cloth(id).data.model; }
+const Field3& Simulation::positions(ClothId id) const { return m_world->cloth(id).data.x; }
+const Field3& Simulation::velocities(ClothId id) const { return m_world->cloth(id).data.v; }
+
+void Simulation::set_state(ClothId id, const Field3& positions, const Field3& velocities) {
+  ClothEntry& e = m_world->cloth(id);
+  assert(positions.rows() == e.data.x.rows() && velocities.rows() == e.data.v.rows());
+  e.data.x = positions;
+  e.data.v = velocities;
+  e.data.health.diverged = false;  // a new state is a fresh start
+  e.data.health.reason.clear();
+  for (Pin& pin : e.data.pins) pin.position = positions.row(pin.particle).transpose();
+  m_world->refresh(e);
+}
+
+void Simulation::set_material(ClothId id, const Material& material) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.spec.material = material;
+  apply_material(e.data.model, material);
+  m_world->refresh(e);
+}
+
+void Simulation::set_forces(ClothId id, const ExternalForces& forces) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.spec.forces = forces;
+  e.data.model.forces = forces;
+  m_world->refresh(e);
+}
+
+void Simulation::set_particle_mass(ClothId id, double mass) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.spec.particle_mass = mass;
+  e.data.spec.areal_density = 0.0;
+  e.data.model.mass = mass;
+  m_world->refresh(e);
+}
+
+namespace {
+std::vector<Pin>::iterator find_pin(std::vector<Pin>& pins, int particle) {
+  return std::lower_bound(pins.begin(), pins.end(), particle,
+                          [](const Pin& pin, int p) { return pin.particle < p; });
+}
+}  // namespace
+
+void Simulation::pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity) {
+  ClothEntry& e = m_world->cloth(id);
+  assert(particle >= 0 && particle < e.data.model.particle_count());
+  auto it = find_pin(e.data.pins, particle);
+  if (it == e.data.pins.end() || it->particle != particle) it = e.data.pins.insert(it, Pin{particle});
+  *it = Pin{particle, position, velocity};
+  e.data.x.row(particle) = position.transpose().array();
+  e.data.v.row(particle) = velocity.transpose().array();
+  m_world->refresh(e);
+}
+
+void Simulation::pin_at_rest(ClothId id, int particle) {
+  pin(id, particle, positions(id).row(particle).transpose());
+}
+
+void Simulation::set_pin_preset(ClothId id, PinPreset preset) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.pins.clear();
+  e.data.spec.pins = preset;
+  for (int p : pin_preset_particles(preset, e.data.model.nx, e.data.model.ny)) {
+    e.data.pins.push_back({p, e.data.x.row(p).transpose()});
+    e.data.v.row(p).setZero();
+  }
+  m_world->refresh(e);
+}
+
+void Simulation::unpin(ClothId id, int particle) {
+  ClothEntry& e = m_world->cloth(id);
+  auto it = find_pin(e.data.pins, particle);
+  if (it != e.data.pins.end() && it->particle == particle) e.data.pins.erase(it);
+  m_world->refresh(e);
+}
+
+void Simulation::unpin_all(ClothId id) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.pins.clear();
+  m_world->refresh(e);
+}
+
+void Simulation::grab(ClothId id, int particle, const Vec3& target) {
+  ClothEntry& e = m_world->cloth(id);
+  assert(particle >= 0 && particle < e.data.model.particle_count());
+  auto it = find_pin(e.data.pins, particle);
+  if (it == e.data.pins.end() || it->particle != particle) {
+    it = e.data.pins.insert(it, Pin{particle, e.data.x.row(particle).transpose()});
+  }
+  it->grabbed = true;
+  it->target = target;
+  m_world->refresh(e);
+}
+
+void Simulation::release(ClothId id, int particle) {
+  ClothEntry& e = m_world->cloth(id);
+  auto it = find_pin(e.data.pins, particle);
+  if (it == e.data.pins.end() || it->particle != particle || !it->grabbed) return;
+  // The particle leaves with the velocity it was dragged at.
+  e.data.v.row(particle) = it->velocity.transpose().array();
+  e.data.pins.erase(it);
+  m_world->refresh(e);
+}
+
+const std::vector<Pin>& Simulation::pins(ClothId id) const { return m_world->cloth(id).data.pins; }
+
+ObstacleId Simulation::add_obstacle(const Obstacle& obstacle) {
+  assert(validate(obstacle).empty());
+  const ObstacleId id = m_world->next_obstacle++;
+  m_world->obstacles[id] = obstacle;
+  m_world->active.reserve(m_world->obstacles.size());
+  m_world->wake_all();
+  return id;
+}
+
+void Simulation::update_obstacle(ObstacleId id, const Obstacle& obstacle) {
+  assert(validate(obstacle).empty() && has_obstacle(id));
+  m_world->obstacles[id] = obstacle;
+  m_world->wake_all();
+}
+
+void Simulation::remove_obstacle(ObstacleId id) {
+  m_world->obstacles.erase(id);
+  m_world->wake_all();
+}
+
+bool Simulation::has_obstacle(ObstacleId id) const { return m_world->obstacles.count(id) > 0; }
+const Obstacle& Simulation::obstacle(ObstacleId id) const { return m_world->obstacles.at(id); }
+
+std::vector<ObstacleId> Simulation::obstacle_ids() const {
+  std::vector<ObstacleId> ids;
+  for (const auto& [id, o] : m_world->obstacles) ids.push_back(id);
+  return ids;
+}
+
+void Simulation::set_stepping(const Stepping& stepping) {
+  assert(validate(stepping).empty());
+  m_world->stepping = stepping;
+  for (auto& [id, e] : m_world->cloths) m_world->refresh(e);
+}
+
+const Stepping& Simulation::stepping() const { return m_world->stepping; }
+
+FrameReport Simulation::advance(double duration) {
+  World& w = *m_world;
+  FrameReport report;
+  for (auto& [id, e] : w.cloths) {
+    ClothData& d = e.data;
+    if (d.health.diverged) continue;
+    if (d.asleep) {
+      if (!w.moving_obstacle_near(d.sleep_box, duration)) {
+        ++w.counters.sleeping_skips;
+        continue;
+      }
+      World::wake(e);
+    }
+    const int steps = w.advance_cloth(e, duration);
+    report.substeps = std::max(report.substeps, steps);
+    if (steps > 0) report.dt = w.stepping.method == Method::dopri5 ? d.dopri_h : duration / steps;
+    if (d.health.diverged) report.diverged.push_back(id);
+  }
+  for (auto& [id, o] : w.obstacles) o.center += duration * o.velocity;
+  w.time += duration;
+  return report;
+}
+
+double Simulation::time() const { return m_world->time; }
+const StabilityEstimate& Simulation::stability(ClothId id) const { return m_world->cloth(id).data.stability; }
+int Simulation::substeps_for(ClothId id, double duration) const {
+  return m_world->substeps(m_world->cloth(id).data, duration);
+}
+
+const ClothHealth& Simulation::health(ClothId id) const { return m_world->cloth(id).data.health; }
+
+void Simulation::restore_last_good(ClothId id) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.x = e.data.good_x;
+  e.data.v = e.data.good_v;
+  e.data.health.diverged = false;
+  e.data.health.reason.clear();
+  m_world->refresh(e);
+}
+
+void Simulation::set_health_limits(const HealthLimits& limits) { m_world->limits = limits; }
+const HealthLimits& Simulation::health_limits() const { return m_world->limits; }
+
+void Simulation::set_sleep(const SleepSettings& settings) {
+  m_world->sleep = settings;
+  m_world->wake_all();
+}
+const SleepSettings& Simulation::sleep_settings() const { return m_world->sleep; }
+bool Simulation::asleep(ClothId id) const { return m_world->cloth(id).data.asleep; }
+void Simulation::wake(ClothId id) { World::wake(m_world->cloth(id)); }
+
+Energy Simulation::energy(ClothId id) const {
+  const ClothData& d = m_world->cloth(id).data;
+  return detail::energy(d.model, d.x, d.v);
+}
+
+double Simulation::max_strain(ClothId id) const {
+  const ClothData& d = m_world->cloth(id).data;
+  return detail::max_structural_strain(d.model, d.x);
+}
+
+Aabb Simulation::cloth_bounds(ClothId id) const { return detail::bounds(m_world->cloth(id).data.x); }
+const WorkCounters& Simulation::counters() const { return m_world->counters; }
+void Simulation::reset_counters() { m_world->counters = WorkCounters{}; }
+
+void Simulation::set_executor(Executor* executor, int min_parallel_particles) {
+  m_world->executor = executor;
+  m_world->min_parallel_particles = min_parallel_particles;
+  for (auto& [id, e] : m_world->cloths) m_world->refresh(e);
+}
+
+std::shared_ptr<const Simulation::Snapshot> Simulation::snapshot() const {
+  auto s = std::make_shared<Snapshot>();
+  for (const auto& [id, e] : m_world->cloths) s->cloths[id] = e.data;
+  s->obstacles = m_world->obstacles;
+  s->next_cloth = m_world->next_cloth;
+  s->next_obstacle = m_world->next_obstacle;
+  s->time = m_world->time;
+  s->stepping = m_world->stepping;
+  return s;
+}
+
+void Simulation::restore(const Snapshot& s) {
+  World& w = *m_world;
+  w.stepping = s.stepping;
+  w.cloths.clear();
+  for (const auto& [id, data] : s.cloths) {
+    ClothEntry& e = w.cloths[id];
+    e.data = data;
+    w.refresh(e);  // rebuilds the buffers; the fields below are the snapshot's own again
+    e.data.asleep = data.asleep;
+    e.data.calm_time = data.calm_time;
+    e.data.dopri_h = data.dopri_h;
+  }
+  w.obstacles = s.obstacles;
+  w.active.reserve(w.obstacles.size());
+  w.next_cloth = s.next_cloth;
+  w.next_obstacle = s.next_obstacle;
+  w.time = s.time;
+}
+
+}  // namespace drape

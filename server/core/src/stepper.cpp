@@ -1,0 +1,398 @@
+#include "stepper.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace drape::detail {
+
+void FreeSpans::build(int nx, int ny, const std::vector<Pin>& pins) {
+  m_row_begin.assign(ny + 1, 0);
+  m_pin_begin.assign(ny + 1, 0);
+  m_spans.clear();
+  m_free = 0;
+  int k = 0;
+  for (int j = 0; j < ny; ++j) {
+    m_row_begin[j] = static_cast<int>(m_spans.size());
+    m_pin_begin[j] = k;
+    int start = 0;
+    for (; k < static_cast<int>(pins.size()) && pins[k].particle < (j + 1) * nx; ++k) {
+      const int i = pins[k].particle - j * nx;
+      if (i > start) m_spans.emplace_back(start, i);
+      start = i + 1;
+    }
+    if (start < nx) m_spans.emplace_back(start, nx);
+  }
+  m_row_begin[ny] = static_cast<int>(m_spans.size());
+  m_pin_begin[ny] = k;
+  for (const auto& [i0, i1] : m_spans) m_free += i1 - i0;
+}
+
+void Workspace::allocate(int nx, int ny, int bands, Method method) {
+  const Eigen::Index n = static_cast<Eigen::Index>(nx) * ny;
+  // Sizes a buffer for n particles if the method uses it, frees it otherwise.
+  const auto need = [n](Field3& f, bool used) {
+    const Eigen::Index rows = used ? n : 0;
+    if (f.rows() != rows) f.setZero(rows, 3);
+  };
+  const bool verlet = method == Method::velocity_verlet;
+  const bool dopri5 = method == Method::dopri5;
+  need(x_out, true);
+  need(v_out, true);
+  need(xs, verlet || dopri5);
+  need(vs, verlet);
+  need(accel, verlet);
+  for (int s = 0; s < 7; ++s) {
+    need(stage_v[s], dopri5);
+    need(stage_a[s], dopri5);
+  }
+  scratch.assign(bands, KernelScratch{});
+  for (KernelScratch& s : scratch) s.resize(nx);
+  rk4.assign(method == Method::rk4 ? bands : 0, Rk4Band{});
+  for (Rk4Band& b : rk4) b.resize(nx);
+  row_sums.assign(ny, 0.0);
+  invalidate();
+}
+
+namespace {
+
+// Runs the force kernel on the state (x, v) over every band; sink(j, a) receives each row's
+// accelerations a[c][i], i in [0, nx).
+template <class Sink>
+void evaluate(const StepContext& ctx, Workspace& ws, const Field3& x, const Field3& v, Sink& sink) {
+  const RowSource xs = rows_of(x, ctx.model.nx);
+  const RowSource vs = rows_of(v, ctx.model.nx);
+  auto task = [&](int t) {
+    const auto [r0, r1] = band_rows(t, ctx.bands, ctx.model.ny);
+    for_each_acceleration_row(ctx.model, xs, vs, r0, r1, ws.scratch[t], sink);
+  };
+  parallel_for(ctx.executor, ctx.bands, task);
+  ++ctx.counters.force_evaluations;
+  if (has_aero(ctx.model) || has_viscous_wind(ctx.model)) ++ctx.counters.wind_evaluations;
+}
+
+// Calls f(begin, end) for each run of free particles (global indices), split over the bands.
+template <class F>
+void for_free_runs(const StepContext& ctx, F&& f) {
+  auto task = [&](int t) {
+    const auto [r0, r1] = band_rows(t, ctx.bands, ctx.model.ny);
+    for (int j = r0; j < r1; ++j) {
+      ctx.spans.for_row(j, [&](int i0, int i1) { f(j * ctx.model.nx + i0, j * ctx.model.nx + i1); });
+    }
+  };
+  parallel_for(ctx.executor, ctx.bands, task);
+}
+
+// Puts each pinned particle where its prescribed motion has it tau seconds into the step.
+void place_pins(const StepContext& ctx, Field3& x, Field3& v, double tau) {
+  for (const Pin& pin : ctx.pins) {
+    x.row(pin.particle) = (pin.position + tau * pin.velocity).transpose().array();
+    v.row(pin.particle) = pin.velocity.transpose().array();
+  }
+}
+
+void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
+  place_pins(ctx, ws.x_out, ws.v_out, h);
+  x.swap(ws.x_out);
+  v.swap(ws.v_out);
+  ++ctx.counters.steps;
+  ctx.counters.integrated_particles += ctx.spans.free_count();
+  ctx.counters.pin_updates += ctx.pins.size();
+}
+
+// Classic RK4 on x' = v, v' = a(x, v), stage by stage:
+//   k1 = (v0, a1 = a(x0, v0)),           X2 = x0 + h/2 v0, V2 = v0 + h/2 a1
+//   k2 = (V2, a2 = a(X2, V2)),           X3 = x0 + h/2 V2, V3 = v0 + h/2 a2
+//   k3 = (V3, a3 = a(X3, V3)),           X4 = x0 + h V3,   V4 = v0 + h a3
+//   k4 = (V4, a4 = a(X4, V4)),
+//   x' = x0 + h/6 (v0 + 2 V2 + 2 V3 + V4) = x0 + h v0 + h^2/6 (a1 + a2 + a3)
+//   v' = v0 + h/6 (a1 + 2 a2 + 2 a3 + a4).
+//
+// The stages are pipelined over lattice rows: stage s finishes row q as soon as stage s-1 has
+// finished rows up to q + 2 (all that the elements of row q reach), so each stage's state lives
+// in rings of 8 rows that stay in cache, and only x0, v0 and the result touch whole fields.
+// A band of rows [r0, r1) runs stage s over [r0 - 2 (4 - s), r1 + 2 (4 - s)), recomputing the
+// rows its neighbours own, so bands need no synchronisation and every row's arithmetic is the
+// same whatever the banding.
+void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Field3& v, Field3& x_out,
+              Field3& v_out, double h, int r0, int r1) {
+  using R = Rk4Band;
+  const ClothModel& m = ctx.model;
+  const int nx = m.nx;
+  const int ny = m.ny;
+  const RowSource x0 = rows_of(x, nx);
+  const RowSource v0 = rows_of(v, nx);
+  const RowSource stage_x[5] = {x0, x0, band.source(R::kX2), band.source(R::kX3), band.source(R::kX4)};
+  const RowSource stage_v[5] = {v0, v0, band.source(R::kV2), band.source(R::kV3), band.source(R::kV4)};
+  const double stage_time[5] = {0.0, 0.0, h / 2.0, h / 2.0, h};  // of each stage's input
+  int next[5];
+  int end[5];
+  for (int s = 1; s <= 4; ++s) {
+    next[s] = std::max(0, r0 - 2 * (4 - s));
+    end[s] = std::min(ny, r1 + 2 * (4 - s));
+  }
+  const MutableFieldView xo = mutable_view(x_out);
+  const MutableFieldView vo = mutable_view(v_out);
+  const double half = h / 2.0;
+  const double x_weight = h * h / 6.0;
+  const double v_weight = h / 6.0;
+
+  // Stage s finishes row q: accelerations, then this stage's share of the update. The rows a
+  // loop reads and writes are distinct ring rows, hence `ivdep`.
+  const auto finish = [&](int s, int q) {
+    KernelScratch& ks = band.stages[s - 1];
+    if (q == std::max(0, r0 - 2 * (4 - s))) {
+      for (int j = std::max(0, q - 2); j < q; ++j) row_elements(m, stage_x[s], stage_v[s], j, q, ks);
+    }
+    row_elements(m, stage_x[s], stage_v[s], q, q, ks);
+    finish_row(m, stage_v[s], q, ks);
+    for (int c = 0; c < 3; ++c) {
+      const double* __restrict a = ks.accel(c);
+      const double* __restrict xr = x0.row(c, q);
+      const double* __restrict vr = v0.row(c, q);
+      const double* __restrict vs = stage_v[s].row(c, q);  // this stage's k_x
+      double* __restrict sum_x = band.row(R::kSumX, c, q);
+      double* __restrict sum_v = band.row(R::kSumV, c, q);
+      switch (s) {
+        case 1: {
+          double* __restrict xn = band.row(R::kX2, c, q);
+          double* __restrict vn = band.row(R::kV2, c, q);
+#pragma GCC ivdep
+          for (int i = 0; i < nx; ++i) {
+            sum_x[i] = a[i];
+            sum_v[i] = a[i];
+            xn[i] = xr[i] + half * vr[i];
+            vn[i] = vr[i] + half * a[i];
+          }
+          break;
+        }
+        case 2:
+        case 3: {
+          const double next_step = s == 2 ? half : h;
+          double* __restrict xn = band.row(s == 2 ? R::kX3 : R::kX4, c, q);
+          double* __restrict vn = band.row(s == 2 ? R::kV3 : R::kV4, c, q);
+#pragma GCC ivdep
+          for (int i = 0; i < nx; ++i) {
+            sum_x[i] += a[i];
+            sum_v[i] += 2.0 * a[i];
+            xn[i] = xr[i] + next_step * vs[i];
+            vn[i] = vr[i] + next_step * a[i];
+          }
+          break;
+        }
+        case 4: {
+          double* __restrict xf = xo.c[c] + static_cast<long>(q) * nx;
+          double* __restrict vf = vo.c[c] + static_cast<long>(q) * nx;
+          ctx.spans.for_row(q, [&](int i0, int i1) {
+#pragma GCC ivdep
+            for (int i = i0; i < i1; ++i) {
+              xf[i] = xr[i] + h * vr[i] + x_weight * sum_x[i];
+              vf[i] = vr[i] + v_weight * (sum_v[i] + a[i]);
+            }
+          });
+          break;
+        }
+      }
+    }
+    if (s < 4) {  // the next stage sees pinned particles on their prescribed paths
+      const R::Ring xn = s == 1 ? R::kX2 : s == 2 ? R::kX3 : R::kX4;
+      const R::Ring vn = s == 1 ? R::kV2 : s == 2 ? R::kV3 : R::kV4;
+      for (int k = ctx.spans.pins_begin(q); k < ctx.spans.pins_end(q); ++k) {
+        const Pin& pin = ctx.pins[k];
+        const int i = pin.particle - q * nx;
+        for (int c = 0; c < 3; ++c) {
+          band.row(xn, c, q)[i] = pin.position[c] + stage_time[s + 1] * pin.velocity[c];
+          band.row(vn, c, q)[i] = pin.velocity[c];
+        }
+      }
+    }
+  };
+
+  while (next[4] < end[4]) {
+    for (int s = 1; s <= 4; ++s) {
+      if (next[s] >= end[s]) continue;
+      // Stage s's row q needs stage s-1's rows up to q + 2.
+      if (s > 1 && next[s - 1] < std::min(next[s] + 3, end[s - 1])) continue;
+      finish(s, next[s]++);
+    }
+  }
+}
+
+void step_rk4(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
+  auto task = [&](int t) {
+    const auto [r0, r1] = band_rows(t, ctx.bands, ctx.model.ny);
+    rk4_band(ctx, ws.rk4[t], x, v, ws.x_out, ws.v_out, h, r0, r1);
+  };
+  parallel_for(ctx.executor, ctx.bands, task);
+  ctx.counters.force_evaluations += 4;
+  if (has_aero(ctx.model) || has_viscous_wind(ctx.model)) ctx.counters.wind_evaluations += 4;
+  finish_step(ctx, ws, x, v, h);
+}
+
+// Explicit Euler: x' = x + h v, v' = v + h a(x, v). Symplectic Euler: v' = v + h a(x, v), x' = x + h v'.
+void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, bool symplectic) {
+  const int nx = ctx.model.nx;
+  const MutableFieldView xo = mutable_view(ws.x_out), vo = mutable_view(ws.v_out);
+  const RowSource x0 = rows_of(x, nx), v0 = rows_of(v, nx);
+  auto sink = [&](int j, const double* const* a) {
+    ctx.spans.for_row(j, [&](int i0, int i1) {
+      for (int c = 0; c < 3; ++c) {
+        const double* __restrict ar = a[c];
+        const double* __restrict xr = x0.row(c, j);
+        const double* __restrict vr = v0.row(c, j);
+        double* __restrict xf = xo.c[c] + static_cast<long>(j) * nx;
+        double* __restrict vf = vo.c[c] + static_cast<long>(j) * nx;
+        for (int i = i0; i < i1; ++i) {
+          vf[i] = vr[i] + h * ar[i];
+          xf[i] = xr[i] + h * (symplectic ? vf[i] : vr[i]);
+        }
+      }
+    });
+  };
+  evaluate(ctx, ws, x, v, sink);
+  finish_step(ctx, ws, x, v, h);
+}
+
+// Velocity Verlet with velocity-dependent forces: with a0 = a(x, v) from the previous step,
+//   v_half = v + h/2 a0,  x' = x + h v_half,  a' = a(x', v_half),  v' = v_half + h/2 a'.
+// Second order for position-dependent forces; the damping terms see v_half instead of v'.
+void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
+  const int nx = ctx.model.nx;
+  const MutableFieldView acc = mutable_view(ws.accel);
+  auto store = [&](int j, const double* const* a) {
+    for (int c = 0; c < 3; ++c) std::copy(a[c], a[c] + nx, acc.c[c] + static_cast<long>(j) * nx);
+  };
+  if (!ws.accel_valid) evaluate(ctx, ws, x, v, store);
+  const MutableFieldView xo = mutable_view(ws.x_out), vh = mutable_view(ws.vs);
+  const RowSource x0 = rows_of(x, nx), v0 = rows_of(v, nx);
+  for_free_runs(ctx, [&](int begin, int end) {
+    for (int c = 0; c < 3; ++c) {
+      for (int i = begin; i < end; ++i) {
+        vh.c[c][i] = v0.base[c][i] + 0.5 * h * acc.c[c][i];
+        xo.c[c][i] = x0.base[c][i] + h * vh.c[c][i];
+      }
+    }
+  });
+  place_pins(ctx, ws.x_out, ws.vs, h);
+  const MutableFieldView vo = mutable_view(ws.v_out);
+  auto kick = [&](int j, const double* const* a) {
+    store(j, a);
+    const long o = static_cast<long>(j) * nx;
+    ctx.spans.for_row(j, [&](int i0, int i1) {
+      for (int c = 0; c < 3; ++c) {
+        for (int i = i0; i < i1; ++i) vo.c[c][o + i] = vh.c[c][o + i] + 0.5 * h * a[c][i];
+      }
+    });
+  };
+  evaluate(ctx, ws, ws.x_out, ws.vs, kick);
+  finish_step(ctx, ws, x, v, h);
+  ws.accel_valid = true;
+}
+
+// Dormand-Prince 5(4) tableau.
+constexpr int kStages = 7;
+constexpr double kC[kStages] = {0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0};
+constexpr double kA[kStages][kStages - 1] = {
+    {},
+    {1.0 / 5.0},
+    {3.0 / 40.0, 9.0 / 40.0},
+    {44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0},
+    {19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0},
+    {9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0},
+    {35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0},  // = b
+};
+// b - b_hat: the difference of the 5th- and 4th-order solutions.
+constexpr double kE[kStages] = {71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
+                                22.0 / 525.0, -1.0 / 40.0};
+
+}  // namespace
+
+void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
+  switch (method) {
+    case Method::explicit_euler: return step_euler(ctx, ws, x, v, h, false);
+    case Method::symplectic_euler: return step_euler(ctx, ws, x, v, h, true);
+    case Method::velocity_verlet: return step_verlet(ctx, ws, x, v, h);
+    case Method::rk4: return step_rk4(ctx, ws, x, v, h);
+    case Method::dopri5: break;  // adaptive: see step_dopri5
+  }
+}
+
+bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, double tol, double& h_next) {
+  const int nx = ctx.model.nx;
+  const int ny = ctx.model.ny;
+  // Stage s runs on X_s = x + h sum_m a_sm V_m, V_s = v + h sum_m a_sm A_m, with V_0 = v, and
+  // stores its accelerations in stage_a[s]; the last stage is the new state (FSAL).
+  const auto store_accel = [&](int s) {
+    MutableFieldView out = mutable_view(ws.stage_a[s]);
+    return [out, nx](int j, const double* const* a) {
+      for (int c = 0; c < 3; ++c) std::copy(a[c], a[c] + nx, out.c[c] + static_cast<long>(j) * nx);
+    };
+  };
+  if (!ws.fsal_valid) {
+    auto sink = store_accel(0);
+    evaluate(ctx, ws, x, v, sink);
+  }
+  ws.stage_v[0] = v;
+  for (int s = 1; s < kStages; ++s) {
+    const MutableFieldView xs = mutable_view(ws.xs), vs = mutable_view(ws.stage_v[s]);
+    for_free_runs(ctx, [&](int begin, int end) {
+      for (int c = 0; c < 3; ++c) {
+        for (int i = begin; i < end; ++i) {
+          double dx = 0.0, dv = 0.0;
+          for (int m = 0; m < s; ++m) {
+            dx += kA[s][m] * ws.stage_v[m](i, c);
+            dv += kA[s][m] * ws.stage_a[m](i, c);
+          }
+          xs.c[c][i] = x(i, c) + h * dx;
+          vs.c[c][i] = v(i, c) + h * dv;
+        }
+      }
+    });
+    place_pins(ctx, ws.xs, ws.stage_v[s], kC[s] * h);
+    auto sink = store_accel(s);
+    evaluate(ctx, ws, ws.xs, ws.stage_v[s], sink);
+  }
+  // Error estimate e = h sum_m (b_m - b_hat_m) k_m, scaled by tol (1 + |y|), RMS over every
+  // free component; row sums are added in row order so the result is independent of bands.
+  auto error_rows = [&](int t) {
+    const auto [r0, r1] = band_rows(t, ctx.bands, ny);
+    for (int j = r0; j < r1; ++j) {
+      double sum = 0.0;
+      ctx.spans.for_row(j, [&](int i0, int i1) {
+        for (int c = 0; c < 3; ++c) {
+          for (int i = j * nx + i0; i < j * nx + i1; ++i) {
+            double ex = 0.0, ev = 0.0;
+            for (int m = 0; m < kStages; ++m) {
+              ex += kE[m] * ws.stage_v[m](i, c);
+              ev += kE[m] * ws.stage_a[m](i, c);
+            }
+            const double sx = tol * (1.0 + std::max(std::abs(x(i, c)), std::abs(ws.xs(i, c))));
+            const double sv = tol * (1.0 + std::max(std::abs(v(i, c)), std::abs(ws.stage_v[6](i, c))));
+            sum += (h * ex / sx) * (h * ex / sx) + (h * ev / sv) * (h * ev / sv);
+          }
+        }
+      });
+      ws.row_sums[j] = sum;
+    }
+  };
+  parallel_for(ctx.executor, ctx.bands, error_rows);
+  double total = 0.0;
+  for (double r : ws.row_sums) total += r;
+  const double components = std::max(1.0, 6.0 * static_cast<double>(ctx.spans.free_count()));
+  const double error = std::sqrt(total / components);
+  // Standard controller: h_next = h * clamp(0.9 error^(-1/5), 0.2, 5).
+  const double factor = error > 0.0 ? 0.9 * std::pow(error, -0.2) : 5.0;
+  h_next = h * std::clamp(factor, 0.2, 5.0);
+  if (!(error <= 1.0)) {
+    ++ctx.counters.rejected_steps;
+    ws.fsal_valid = true;  // stage_a[0] still belongs to (x, v)
+    return false;
+  }
+  ws.x_out.swap(ws.xs);
+  ws.v_out.swap(ws.stage_v[6]);
+  ws.stage_a[0].swap(ws.stage_a[6]);
+  finish_step(ctx, ws, x, v, h);
+  ws.fsal_valid = true;
+  return true;
+}
+
+}  // namespace drape::detail

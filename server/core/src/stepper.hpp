@@ -1,0 +1,93 @@
+#pragma once
+// One time step of one cloth, for each integration method.
+
+#include <array>
+#include <utility>
+#include <vector>
+
+#include "drape/core/simulation.hpp"
+#include "lattice_kernel.hpp"
+
+namespace drape::detail {
+
+// The particles the integrator updates (in each row, the runs [i0, i1) between pinned
+// particles) and the pinned ones, row by row.
+class FreeSpans {
+ public:
+  void build(int nx, int ny, const std::vector<Pin>& pins);  // pins sorted by particle
+  template <class F>
+  void for_row(int j, F&& f) const {
+    for (int k = m_row_begin[j]; k < m_row_begin[j + 1]; ++k) f(m_spans[k].first, m_spans[k].second);
+  }
+  // Indices into the pin list of the pins in row j.
+  int pins_begin(int j) const { return m_pin_begin[j]; }
+  int pins_end(int j) const { return m_pin_begin[j + 1]; }
+  long free_count() const { return m_free; }
+
+ private:
+  std::vector<int> m_row_begin;              // (ny + 1) offsets into m_spans
+  std::vector<std::pair<int, int>> m_spans;  // [i0, i1) within the row
+  std::vector<int> m_pin_begin;              // (ny + 1) offsets into the pin list
+  long m_free = 0;
+};
+
+// Rows [begin, end) of band t when ny rows are split into `count` bands.
+inline std::pair<int, int> band_rows(int t, int count, int ny) {
+  return {static_cast<int>(static_cast<long>(ny) * t / count), static_cast<int>(static_cast<long>(ny) * (t + 1) / count)};
+}
+
+// Row rings of one band of the pipelined RK4 (see step_rk4 in stepper.cpp).
+class Rk4Band {
+ public:
+  static constexpr int kRows = 8;  // ring depth: a power of two above the 7 rows alive at once
+  enum Ring { kX2, kV2, kX3, kV3, kX4, kV4, kSumX, kSumV, kRingCount };
+  void resize(int nx) {
+    m_nx = nx;
+    m_storage.assign(static_cast<std::size_t>(kRingCount) * 3 * kRows * nx, 0.0);
+    for (KernelScratch& s : stages) s.resize(nx);
+  }
+  double* row(Ring ring, int c, int j) { return base(ring, c) + static_cast<long>(j & (kRows - 1)) * m_nx; }
+  RowSource source(Ring ring) { return {{base(ring, 0), base(ring, 1), base(ring, 2)}, m_nx, kRows - 1}; }
+  std::array<KernelScratch, 4> stages;  // one element ring per RK stage
+
+ private:
+  double* base(Ring ring, int c) { return m_storage.data() + static_cast<std::size_t>(ring * 3 + c) * kRows * m_nx; }
+  int m_nx = 0;
+  std::vector<double> m_storage;
+};
+
+// Buffers of one cloth's steps, allocated once (and again only when the cloth is rebuilt).
+struct Workspace {
+  Field3 x_out, v_out;            // the state after the step (n x 3)
+  Field3 xs, vs;                  // stage state of velocity Verlet and dopri5 (n x 3)
+  Field3 accel;                   // velocity Verlet: a at the start of the next step (n x 3)
+  bool accel_valid = false;
+  std::array<Field3, 7> stage_v;  // dopri5: stage velocities V_s = k_x,s (n x 3 each)
+  std::array<Field3, 7> stage_a;  // dopri5: stage accelerations A_s = k_v,s (n x 3 each)
+  bool fsal_valid = false;        // dopri5: stage_a[0] = a(x, v) of the current state
+  std::vector<KernelScratch> scratch;  // one per band
+  std::vector<Rk4Band> rk4;            // one per band, rk4 only
+  std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order
+
+  void allocate(int nx, int ny, int bands, Method method);
+  void invalidate() { accel_valid = fsal_valid = false; }
+};
+
+struct StepContext {
+  const ClothModel& model;
+  const std::vector<Pin>& pins;
+  const FreeSpans& spans;
+  Executor* executor;
+  int bands;
+  WorkCounters& counters;
+};
+
+// Advances (x, v) by h with a fixed-step method. Afterwards the previous state is in
+// ws.x_out / ws.v_out (the buffers are swapped, not copied).
+void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h);
+
+// Tries one Dormand-Prince 5(4) step of size h with mixed error tolerance tol. On acceptance
+// advances (x, v) as step_fixed does and returns true; either way h_next is the next step to try.
+bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, double tol, double& h_next);
+
+}  // namespace drape::detail

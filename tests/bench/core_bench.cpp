@@ -1,0 +1,141 @@
+// Stepping cost of the simulation core.
+//
+// BM_Step/<method>/<n>/threads:<t> steps drape::scenes::hanging_cloth(n) (n x n particles, two
+// top corners pinned, sleep disabled) on t threads, with the same fixed dt for every method:
+// half of RK4's stable-step estimate for that cloth. One timed iteration is one
+// sim.advance(dt): exactly one step for the fixed-step methods, since the duration is dt;
+// dopri5 (tolerance 1e-6) adapts its step, so it is counted per accepted step. Warm-up steps
+// before timing are excluded, and every few iterations (restore_interval) the post-warm-up
+// snapshot is restored outside the timed region, so every batch measures the same state (and
+// explicit Euler, unstable at this dt, never gets far). Items processed are particle-steps
+// (accepted steps * n * n). ns_per_particle_step is the time per particle-step: an inverted
+// rate, so its value is in seconds and the console prints it with a prefix, e.g. "54.1ns".
+//
+// BM_StableStepEstimate/<method>/128 times drape::estimate_stability for the 128 x 128 hanging
+// cloth, which the core runs on every parameter change.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drape/core/scenes.hpp"
+#include "drape/core/simulation.hpp"
+#include "drape/core/stability.hpp"
+#include "thread_pool.hpp"
+
+namespace {
+
+constexpr int kWarmUpSteps = 16;
+constexpr double kDopriTolerance = 1e-6;
+
+// Timed iterations between restores of the snapshot. Explicit Euler is unstable at this dt
+// (its stiffest mode grows by about sqrt(3) per step): the cloth diverges some 30 steps after
+// its flat start, so its batches stop well before that.
+int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 8 : 64; }
+
+void bm_step(benchmark::State& state, drape::Method method, int n, int threads) {
+  std::optional<drape::ThreadPool> pool;  // declared before the simulation, which uses it
+  drape::Simulation sim;
+  const drape::ClothId id = sim.add_cloth(drape::scenes::hanging_cloth(n));
+  sim.set_sleep(drape::SleepSettings{false});
+  if (threads > 1) {
+    pool.emplace(threads);
+    sim.set_executor(&*pool, 0);
+  }
+  drape::Stepping stepping;
+  stepping.method = drape::Method::rk4;
+  sim.set_stepping(stepping);
+  stepping.method = method;
+  stepping.dt = 0.5 * sim.stability(id).stable_dt;
+  stepping.tolerance = kDopriTolerance;
+  sim.set_stepping(stepping);
+  const double dt = stepping.dt;
+
+  for (int k = 0; k < kWarmUpSteps; ++k) sim.advance(dt);
+  const auto snap = sim.snapshot();
+  // restore() drops the cached accelerations (velocity Verlet, dopri5's first stage); one
+  // untimed step rebuilds them, so every batch starts from the same state and caches.
+  const auto start_batch = [&] {
+    sim.restore(*snap);
+    sim.advance(dt);
+  };
+  start_batch();
+
+  const int interval = restore_interval(method);
+  bool diverged = false;
+  std::uint64_t steps = 0;  // accepted steps inside the timed region
+  int batch_iterations = 0;
+  for (auto _ : state) {
+    if (batch_iterations == interval) {
+      state.PauseTiming();
+      diverged = diverged || sim.health(id).diverged;
+      start_batch();
+      batch_iterations = 0;
+      state.ResumeTiming();
+    }
+    const std::uint64_t before = sim.counters().steps;
+    sim.advance(dt);
+    steps += sim.counters().steps - before;
+    ++batch_iterations;
+  }
+  if (diverged || sim.health(id).diverged) {
+    state.SkipWithError("the cloth diverged during timing");
+    return;
+  }
+  const auto particle_steps = static_cast<std::int64_t>(steps) * n * n;
+  state.SetItemsProcessed(particle_steps);
+  state.counters["ns_per_particle_step"] =
+      benchmark::Counter(static_cast<double>(particle_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["grid"] = n;
+}
+
+void bm_stable_step_estimate(benchmark::State& state, drape::Method method, int n) {
+  const drape::ClothModel model = drape::make_cloth_model(drape::scenes::hanging_cloth(n));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(drape::estimate_stability(model, method));
+  }
+  state.counters["grid"] = n;
+}
+
+void register_benchmarks() {
+  for (const drape::Method method : drape::all_methods()) {
+    const std::string method_name(drape::method_name(method));
+    for (const int n : {32, 64, 128, 256}) {
+      for (const int threads : {1, 2}) {
+        const std::string name =
+            "BM_Step/" + method_name + "/" + std::to_string(n) + "/threads:" + std::to_string(threads);
+        auto* b = benchmark::RegisterBenchmark(
+            name.c_str(), [=](benchmark::State& state) { bm_step(state, method, n, threads); });
+        b->Unit(benchmark::kMicrosecond);
+        if (threads > 1) b->UseRealTime();
+      }
+    }
+  }
+  for (const drape::Method method : drape::all_methods()) {
+    const std::string name = "BM_StableStepEstimate/" + std::string(drape::method_name(method)) + "/128";
+    benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
+      bm_stable_step_estimate(state, method, 128);
+    })->Unit(benchmark::kMicrosecond);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_benchmarks();
+  // A default minimum time of 0.2 s per benchmark keeps the suite to a few minutes on two
+  // cores; a --benchmark_min_time given on the command line comes later and wins. (Setting
+  // MinTime() per benchmark instead would append "/min_time:0.200" to every name.)
+  std::vector<char*> args(argv, argv + argc);
+  char default_min_time[] = "--benchmark_min_time=0.2";
+  args.insert(args.begin() + 1, default_min_time);
+  int args_count = static_cast<int>(args.size());
+  benchmark::Initialize(&args_count, args.data());
+  if (benchmark::ReportUnrecognizedArguments(args_count, args.data())) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,124 @@
+// One spring between a pinned and a free particle, against the analytic solution.
+//
+// The free particle moves along the spring axis: m x'' = -k (x - L0) - c x', a damped
+// harmonic oscillator with omega = sqrt(k / m) and damping ratio zeta = c / (2 sqrt(k m)).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_support.hpp"
+
+namespace drape {
+namespace {
+
+constexpr double kRest = 0.1;          // m
+constexpr double kStiffness = 100.0;   // N/m
+constexpr double kMass = 0.01;         // kg
+constexpr double kAmplitude = 0.01;    // m, initial stretch
+const double kOmega = std::sqrt(kStiffness / kMass);  // 100 rad/s
+
+struct Oscillator {
+  Simulation sim;
+  ClothId id;
+  explicit Oscillator(Method method, double damping, double dt, double tolerance = 1e-6) {
+    id = sim.add_cloth(test::two_particles(kRest, kStiffness, damping, kMass));
+    sim.set_sleep(SleepSettings{false});
+    sim.pin_at_rest(id, 0);
+    Field3 x = sim.positions(id);
+    x(1, 0) = kRest + kAmplitude;
+    sim.set_state(id, x, Field3::Zero(2, 3));
+    Stepping stepping;
+    stepping.method = method;
+    stepping.dt = dt;
+    stepping.tolerance = tolerance;
+    sim.set_stepping(stepping);
+  }
+  double offset() const { return sim.positions(id)(1, 0) - kRest; }  // x - L0, m
+  double speed() const { return sim.velocities(id)(1, 0); }          // x', m/s
+};
+
+// x(t) - L0 for a start at rest from x - L0 = A.
+double exact_offset(double t, double zeta) {
+  const double wd = kOmega * std::sqrt(1.0 - zeta * zeta);
+  return kAmplitude * std::exp(-zeta * kOmega * t) * (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t));
+}
+
+constexpr double kDuration = 0.5;  // s: omega T = 50 rad, about 8 periods
+constexpr double kStep = 5e-4;     // s: omega h = 0.05
+
+// Largest |x - x_exact| over the run, sampled every frame of 10 steps.
+double max_error(Oscillator& o, double zeta) {
+  double worst = 0.0;
+  const int frames = static_cast<int>(std::lround(kDuration / (10 * kStep)));
+  for (int f = 1; f <= frames; ++f) {
+    o.sim.advance(10 * kStep);
+    worst = std::max(worst, std::abs(o.offset() - exact_offset(o.sim.time(), zeta)));
+  }
+  return worst;
+}
+
+TEST(AnalyticSpring, Rk4PhaseErrorIsFourthOrderSmall) {
+  // RK4's phase error per step is (omega h)^5 / 120, so after omega T radians it is
+  // (omega h)^4 / 120 * omega T = 2.6e-6 rad: the position error stays below 1e-5 A.
+  Oscillator o(Method::rk4, 0.0, kStep);
+  EXPECT_LT(max_error(o, 0.0), 1e-5 * kAmplitude);
+}
+
+TEST(AnalyticSpring, Rk4FollowsTheDampedSolution) {
+  const double zeta = 0.05;
+  Oscillator o(Method::rk4, zeta * 2.0 * std::sqrt(kStiffness * kMass), kStep);
+  EXPECT_LT(max_error(o, zeta), 1e-5 * kAmplitude);
+}
+
+TEST(AnalyticSpring, VelocityVerletPhaseErrorIsSecondOrderSmall) {
+  // Verlet's phase error per step is (omega h)^3 / 24: (omega h)^2 / 24 * omega T = 5.2e-3 rad.
+  Oscillator o(Method::velocity_verlet, 0.0, kStep);
+  const double error = max_error(o, 0.0);
+  EXPECT_LT(error, 1e-2 * kAmplitude);
+  EXPECT_GT(error, 1e-4 * kAmplitude);  // and it is a second-order method, not better
+}
+
+TEST(AnalyticSpring, SymplecticEulerStaysOnABoundedOrbit) {
+  Oscillator o(Method::symplectic_euler, 0.0, kStep);
+  EXPECT_LT(max_error(o, 0.0), 0.06 * kAmplitude);
+  // It conserves the modified energy x^2 + v^2 / w^2 - h x v exactly: no secular drift.
+  const double modified = o.offset() * o.offset() + o.speed() * o.speed() / (kOmega * kOmega) -
+                          kStep * o.offset() * o.speed();
+  EXPECT_NEAR(modified, kAmplitude * kAmplitude, 1e-9 * kAmplitude * kAmplitude);
+}
+
+TEST(AnalyticSpring, ExplicitEulerGrowsExactlyAsTheory) {
+  // Each explicit Euler step multiplies the amplitude sqrt(x^2 + (v/w)^2) by sqrt(1 + (w h)^2).
+  Oscillator o(Method::explicit_euler, 0.0, kStep);
+  const int steps = 1000;
+  o.sim.advance(steps * kStep);
+  ASSERT_EQ(o.sim.counters().steps, static_cast<std::uint64_t>(steps));
+  const double amplitude = std::hypot(o.offset(), o.speed() / kOmega);
+  const double expected = kAmplitude * std::pow(1.0 + kOmega * kOmega * kStep * kStep, steps / 2.0);
+  EXPECT_NEAR(amplitude / expected, 1.0, 1e-9);
+  EXPECT_GT(amplitude, 3.0 * kAmplitude);  // e^(omega h * omega T / 2) = e^1.25
+}
+
+TEST(AnalyticSpring, Dopri5MeetsItsTolerance) {
+  Oscillator o(Method::dopri5, 0.0, kStep, 1e-10);
+  const double tight_error = max_error(o, 0.0);
+  EXPECT_LT(tight_error, 1e-7 * kAmplitude);
+  Oscillator loose(Method::dopri5, 0.0, kStep, 1e-5);
+  const double loose_error = max_error(loose, 0.0);
+  EXPECT_LT(loose_error, 1e-2 * kAmplitude);
+  // A looser tolerance takes fewer steps for a larger error.
+  EXPECT_LT(loose.sim.counters().steps, o.sim.counters().steps);
+  EXPECT_GT(loose_error, tight_error);
+}
+
+TEST(AnalyticSpring, PinnedParticleNeverMoves) {
+  Oscillator o(Method::rk4, 0.0, kStep);
+  const Vec3 start = o.sim.positions(o.id).row(0).transpose();
+  test::run_frames(o.sim, 100, 10 * kStep);
+  EXPECT_EQ(Vec3(o.sim.positions(o.id).row(0).transpose()), start);
+  EXPECT_EQ(Vec3(o.sim.velocities(o.id).row(0).transpose()), Vec3::Zero());
+}
+
+}  // namespace
+}  // namespace drape

@@ -1,0 +1,183 @@
+// Collisions: no penetration, and Coulomb friction on both sides of tan(theta) = mu_s.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "drape/core/scenes.hpp"
+#include "test_support.hpp"
+
+namespace drape {
+namespace {
+
+// Largest penetration depth of any particle into the obstacle, m.
+double deepest(const Simulation& sim, ClothId id, const Obstacle& o) {
+  double worst = 0.0;
+  for (Eigen::Index p = 0; p < sim.positions(id).rows(); ++p) {
+    if (auto hit = penetration(o, sim.positions(id).row(p).transpose())) worst = std::max(worst, hit->depth);
+  }
+  return worst;
+}
+
+// Drops a horizontal 24 x 24 cloth from y = 0.6 m onto an obstacle below it and checks every
+// frame that no particle is inside. Returns the lowest particle height at the end.
+double drop_onto(const Obstacle& obstacle) {
+  Simulation sim;
+  ClothSpec spec = scenes::swinging_cloth(24, 800.0, 1e-3, 0.05);
+  spec.pins = PinPreset::none;
+  spec.origin = {-0.5, 0.6, 0.5};
+  const ClothId id = sim.add_cloth(spec);
+  sim.add_obstacle(obstacle);
+  Stepping stepping;
+  stepping.auto_dt = true;
+  sim.set_stepping(stepping);
+  double worst = 0.0;
+  for (int frame = 0; frame < 90; ++frame) {
+    sim.advance(1.0 / 60.0);
+    worst = std::max(worst, deepest(sim, id, obstacle));
+  }
+  EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+  EXPECT_LT(worst, 1e-9) << obstacle_shape_name(obstacle.shape);
+  return sim.positions(id).col(1).minCoeff();
+}
+
+TEST(Collisions, ClothDroppedOntoASphereStaysOutside) {
+  Obstacle ball;
+  ball.shape = ObstacleShape::sphere;
+  ball.center = {0.0, 0.0, 0.0};
+  ball.radius = 0.3;
+  // The cloth drapes over the ball: its middle rests on top, its edges hang lower.
+  EXPECT_LT(drop_onto(ball), 0.2);
+}
+
+TEST(Collisions, ClothDroppedOntoARotatedBoxStaysOutside) {
+  Obstacle box;
+  box.shape = ObstacleShape::box;
+  box.center = {0.0, 0.0, 0.0};
+  box.half_extents = {0.2, 0.15, 0.2};
+  box.rotation = Eigen::AngleAxisd(0.4, Vec3::UnitY()).toRotationMatrix() *
+                 Eigen::AngleAxisd(0.2, Vec3::UnitX()).toRotationMatrix();
+  EXPECT_LT(drop_onto(box), 0.1);
+}
+
+TEST(Collisions, ClothDroppedOntoTheGroundLiesOnIt) {
+  Obstacle ground;
+  ground.shape = ObstacleShape::plane;
+  ground.center = {0.0, 0.1, 0.0};
+  EXPECT_NEAR(drop_onto(ground), 0.1, 1e-9);
+}
+
+// Two particles joined by a spring across the slope rest on a plane inclined by theta, with
+// mu_s = 0.5 and mu_k = 0.3. Returns the down-slope displacement (m) and speed after t seconds.
+struct Slide {
+  double distance;
+  double speed;
+};
+Slide slide(double theta, double t) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  const Vec3 normal(std::sin(theta), std::cos(theta), 0.0);
+  const Vec3 downhill(std::cos(theta), -std::sin(theta), 0.0);
+  ClothSpec pair = test::two_particles(0.1, 100.0, 0.0, 0.01);
+  pair.u_axis = Vec3::UnitZ();
+  pair.v_axis = downhill;
+  pair.forces.gravity = {0.0, -9.8, 0.0};
+  const ClothId id = sim.add_cloth(pair);
+  Obstacle slope;
+  slope.shape = ObstacleShape::plane;
+  slope.center = Vec3::Zero();
+  slope.normal = normal;
+  slope.contact = {0.5, 0.3, 0.0, 0.0};
+  sim.add_obstacle(slope);
+  Stepping stepping;
+  stepping.dt = 1e-3;
+  sim.set_stepping(stepping);
+  const Field3 start = sim.positions(id);
+  test::run_frames(sim, static_cast<int>(std::lround(t * 100)), 0.01);
+  return {(sim.positions(id).row(0) - start.row(0)).matrix().dot(downhill), sim.velocities(id).row(0).matrix().dot(downhill)};
+}
+
+TEST(Collisions, StaticFrictionHoldsBelowTheFrictionAngle) {
+  const Slide s = slide(std::atan(0.45), 1.0);  // tan(theta) = 0.45 < mu_s
+  EXPECT_LT(std::abs(s.distance), 1e-12);
+  EXPECT_LT(std::abs(s.speed), 1e-12);
+}
+
+TEST(Collisions, KineticFrictionSlidesAboveTheFrictionAngle) {
+  const double theta = std::atan(0.55);  // tan(theta) = 0.55 > mu_s
+  const double t = 0.5;
+  const double a = 9.8 * (std::sin(theta) - 0.3 * std::cos(theta));  // m/s^2
+  const Slide s = slide(theta, t);
+  EXPECT_NEAR(s.speed, a * t, 1e-9 * a * t);
+  EXPECT_NEAR(s.distance, 0.5 * a * t * t, 1e-6 * a * t * t);
+}
+
+TEST(Collisions, MovingBallCarriesTheClothWithoutPenetrating) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  ClothSpec spec = scenes::swinging_cloth(16, 500.0, 1e-3, 0.05);
+  spec.pins = PinPreset::none;
+  spec.forces.gravity = Vec3::Zero();
+  spec.origin = {-0.5, 0.0, 0.5};
+  const ClothId id = sim.add_cloth(spec);
+  Obstacle ball;
+  ball.shape = ObstacleShape::sphere;
+  ball.center = {0.0, -0.3, 0.0};
+  ball.radius = 0.2;
+  ball.velocity = {0.0, 1.0, 0.0};
+  const ObstacleId ball_id = sim.add_obstacle(ball);
+  for (int frame = 0; frame < 30; ++frame) {  // the ball's top rises from -0.1 to 0.4 m
+    sim.advance(1.0 / 60.0);
+    EXPECT_LT(deepest(sim, id, sim.obstacle(ball_id)), 1e-9);
+  }
+  EXPECT_NEAR(sim.obstacle(ball_id).center.y(), 0.2, 1e-12);
+  EXPECT_GT(sim.positions(id).col(1).mean(), 0.2);  // the cloth went up with it
+}
+
+// A pair of particles lying on the ground while the ground slides along x at 1 m/s: friction
+// acts on the velocity relative to the ground, so they accelerate at mu_k g until they move
+// with it, then stick.
+TEST(Collisions, FrictionUsesTheObstacleVelocity) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  ClothSpec pair = test::two_particles(0.1, 100.0, 0.0, 0.01);
+  pair.u_axis = Vec3::UnitZ();
+  pair.v_axis = Vec3::UnitX();
+  pair.forces.gravity = {0.0, -9.8, 0.0};
+  const ClothId id = sim.add_cloth(pair);
+  Obstacle belt;
+  belt.shape = ObstacleShape::plane;
+  belt.velocity = {1.0, 0.0, 0.0};
+  belt.contact = {0.5, 0.4, 0.0, 0.0};
+  sim.add_obstacle(belt);
+  Stepping stepping;
+  stepping.dt = 1e-3;
+  sim.set_stepping(stepping);
+  test::run_frames(sim, 10, 0.01);
+  EXPECT_NEAR(sim.velocities(id)(0, 0), 0.4 * 9.8 * 0.1, 1e-9);  // sliding: a = mu_k g
+  test::run_frames(sim, 40, 0.01);
+  EXPECT_NEAR(sim.velocities(id)(0, 0), 1.0, 1e-12);  // stuck to the belt
+  EXPECT_NEAR(sim.velocities(id)(0, 1), 0.0, 1e-12);
+  EXPECT_NEAR(sim.positions(id)(0, 1), 0.0, 1e-12);
+}
+
+// A particle pair resting on a floor that rises at 0.5 m/s is lifted with it.
+TEST(Collisions, RisingFloorLiftsWhatRestsOnIt) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  ClothSpec pair = test::two_particles(0.1, 100.0, 0.0, 0.01);
+  pair.u_axis = Vec3::UnitX();
+  pair.v_axis = Vec3::UnitZ();
+  pair.forces.gravity = {0.0, -9.8, 0.0};
+  const ClothId id = sim.add_cloth(pair);
+  Obstacle floor;
+  floor.shape = ObstacleShape::plane;
+  floor.velocity = {0.0, 0.5, 0.0};
+  sim.add_obstacle(floor);
+  test::run_frames(sim, 30, 1.0 / 60.0);
+  EXPECT_NEAR(sim.positions(id)(0, 1), 0.25, 1e-9);
+  EXPECT_NEAR(sim.velocities(id)(0, 1), 0.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace drape

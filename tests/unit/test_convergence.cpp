@@ -1,0 +1,80 @@
+// Observed global order of convergence on a cloth, by step halving.
+//
+// The reference scene swings a 16 x 16 cloth from two pins for 0.2 s from a slightly perturbed
+// flat start, before any fold forms. For steps h, h/2, h/4, ... the differences
+// d_k = max |x_{h_k} - x_{h_{k+1}}| behave like C h_k^p, so the slope of log d against log h is
+// the observed order p. Spring damping is zero so that velocity Verlet's first-order treatment
+// of velocity-dependent forces does not mask its second order.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "drape/core/scenes.hpp"
+#include "test_support.hpp"
+
+namespace drape {
+namespace {
+
+constexpr double kHorizon = 0.2;  // s
+
+Field3 final_positions(Method method, double dt) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
+  scenes::perturb(sim, id, 1e-3);
+  sim.set_sleep(SleepSettings{false});
+  Stepping stepping;
+  stepping.method = method;
+  stepping.dt = dt;
+  sim.set_stepping(stepping);
+  const int frames = 20;
+  test::run_frames(sim, frames, kHorizon / frames);
+  EXPECT_FALSE(sim.health(id).diverged) << method_name(method) << " at dt " << dt;
+  return sim.positions(id);
+}
+
+// Least-squares slope of log2(d_k) against log2(h_k).
+double observed_order(Method method, double coarsest_dt, int levels) {
+  std::vector<Field3> runs;
+  for (int k = 0; k <= levels; ++k) runs.push_back(final_positions(method, coarsest_dt / std::pow(2.0, k)));
+  std::vector<double> log_h, log_d;
+  for (int k = 0; k < levels; ++k) {
+    log_h.push_back(std::log2(coarsest_dt) - k);
+    log_d.push_back(std::log2((runs[k] - runs[k + 1]).abs().maxCoeff()));
+  }
+  const double n = static_cast<double>(levels);
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (int k = 0; k < levels; ++k) {
+    sx += log_h[k];
+    sy += log_d[k];
+    sxx += log_h[k] * log_h[k];
+    sxy += log_h[k] * log_d[k];
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+TEST(Convergence, Rk4IsFourthOrder) {
+  const double p = observed_order(Method::rk4, 2e-4, 3);
+  EXPECT_NEAR(p, 4.0, 0.2);
+}
+
+TEST(Convergence, VelocityVerletIsSecondOrder) {
+  const double p = observed_order(Method::velocity_verlet, 2e-4, 3);
+  EXPECT_NEAR(p, 2.0, 0.15);
+}
+
+TEST(Convergence, SymplecticEulerIsFirstOrder) {
+  const double p = observed_order(Method::symplectic_euler, 2e-4, 3);
+  EXPECT_NEAR(p, 1.0, 0.15);
+}
+
+TEST(Convergence, ExplicitEulerIsFirstOrder) {
+  // Explicit Euler grows the undamped cloth's stiff modes at any step; at these small steps the
+  // growth over 0.2 s stays below the smooth motion's error.
+  const double p = observed_order(Method::explicit_euler, 4e-6, 3);
+  EXPECT_NEAR(p, 1.0, 0.15);
+}
+
+}  // namespace
+}  // namespace drape

@@ -1,0 +1,91 @@
+// Determinism: the same scene and the same sequence of changes give bit-identical states across
+// runs and across thread counts and row banding, and match a committed golden hash.
+
+#include <gtest/gtest.h>
+
+#include "drape/core/scenes.hpp"
+#include "test_support.hpp"
+#include "thread_pool.hpp"
+
+namespace drape {
+namespace {
+
+// Runs tasks one after another but reports a concurrency of 3, so the core splits rows into
+// three bands: a different banding on one thread.
+class ThreeBands final : public Executor {
+ public:
+  int concurrency() const override { return 3; }
+  void run(int tasks, void* context, void (*task)(void*, int)) override {
+    for (int t = tasks - 1; t >= 0; --t) task(context, t);  // in reverse, to be sure order is irrelevant
+  }
+};
+
+// A busy scene: aerodynamic wind, a grab dragged around, a sphere and the ground with friction,
+// a parameter change in mid-run, two cloths.
+std::uint64_t run_scene(Method method, Executor* executor) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  ClothSpec flag = scenes::hanging_cloth(24);
+  flag.pins = PinPreset::top_edge;
+  flag.forces.wind = {WindModel::aerodynamic, {0.0, 0.0, 4.0}, 0.5};
+  const ClothId a = sim.add_cloth(flag);
+  ClothSpec sheet = scenes::swinging_cloth(20, 500.0, 1e-3, 0.02);
+  sheet.pins = PinPreset::none;
+  sheet.origin = {-0.5, 0.6, 0.5};
+  const ClothId b = sim.add_cloth(sheet);
+  Obstacle ball;
+  ball.shape = ObstacleShape::sphere;
+  ball.center = {0.0, 0.2, 0.0};
+  ball.radius = 0.25;
+  sim.add_obstacle(ball);
+  Obstacle ground;
+  ground.shape = ObstacleShape::plane;
+  ground.center = {0.0, -0.6, 0.0};
+  sim.add_obstacle(ground);
+  Stepping stepping;
+  stepping.method = method;
+  stepping.dt = 2.5e-4;
+  stepping.tolerance = 1e-5;
+  sim.set_stepping(stepping);
+  sim.set_executor(executor, 0);
+  for (int frame = 0; frame < 30; ++frame) {
+    if (frame == 5) sim.grab(a, 5, Vec3(-0.3, 0.0, 0.3));
+    if (frame == 15) {
+      ExternalForces forces = sim.spec(a).forces;
+      forces.wind.velocity = {2.0, 0.0, -3.0};
+      sim.set_forces(a, forces);
+    }
+    if (frame == 20) sim.release(a, 5);
+    sim.advance(1.0 / 60.0);
+  }
+  EXPECT_FALSE(sim.health(a).diverged || sim.health(b).diverged) << sim.health(a).reason << sim.health(b).reason;
+  return test::state_hash(sim);
+}
+
+// Golden hashes of the scene above, per method. A change to the numerics that alters any bit of
+// the result must update them deliberately.
+struct Golden {
+  Method method;
+  std::uint64_t hash;
+};
+const Golden kGolden[] = {
+    {Method::rk4, 0xa39e5749e96f4d80ull},
+    {Method::velocity_verlet, 0x71db78a2f05b3ce5ull},
+    {Method::symplectic_euler, 0x29343e064fb98116ull},
+    {Method::dopri5, 0xffbf1be3b64a44f7ull},
+};
+
+TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {
+  ThreadPool pool(2);
+  ThreeBands three;
+  for (const Golden& golden : kGolden) {
+    const std::uint64_t serial = run_scene(golden.method, nullptr);
+    EXPECT_EQ(serial, run_scene(golden.method, nullptr)) << method_name(golden.method) << ": run to run";
+    EXPECT_EQ(serial, run_scene(golden.method, &pool)) << method_name(golden.method) << ": two threads";
+    EXPECT_EQ(serial, run_scene(golden.method, &three)) << method_name(golden.method) << ": three bands";
+    EXPECT_EQ(serial, golden.hash) << method_name(golden.method) << ": golden hash 0x" << std::hex << serial;
+  }
+}
+
+}  // namespace
+}  // namespace drape

@@ -1,0 +1,125 @@
+// The stable-step estimate against theory and against reality.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "drape/core/accelerations.hpp"
+#include "drape/core/scenes.hpp"
+#include "test_support.hpp"
+
+namespace drape {
+namespace {
+
+TEST(Stability, AmplificationReproducesTextbookLimits) {
+  const double w = 1000.0;  // rad/s
+  EXPECT_LE(amplification(Method::rk4, w, 0.0, 2.82 / w), 1.0 + 1e-12);
+  EXPECT_GT(amplification(Method::rk4, w, 0.0, 2.84 / w), 1.0);
+  for (Method m : {Method::symplectic_euler, Method::velocity_verlet}) {
+    EXPECT_LE(amplification(m, w, 0.0, 1.99 / w), 1.0 + 1e-9) << method_name(m);
+    EXPECT_GT(amplification(m, w, 0.0, 2.01 / w), 1.0) << method_name(m);
+  }
+  EXPECT_GT(amplification(Method::explicit_euler, w, 0.0, 1e-6 / w), 1.0);  // unstable for every h
+  // With damping gamma, explicit Euler is stable up to h = gamma / w^2.
+  EXPECT_LE(amplification(Method::explicit_euler, w, 10.0, 0.99 * 10.0 / (w * w)), 1.0);
+}
+
+TEST(Stability, EstimateMatchesTheoryForUndampedSprings) {
+  ClothModel m = make_cloth_model(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
+  const StabilityEstimate rk4 = estimate_stability(m, Method::rk4);
+  EXPECT_NEAR(rk4.stable_dt * rk4.omega_max, 2.0 * std::sqrt(2.0), 1e-6);
+  const StabilityEstimate verlet = estimate_stability(m, Method::velocity_verlet);
+  EXPECT_NEAR(verlet.stable_dt * verlet.omega_max, 2.0, 1e-6);
+  EXPECT_EQ(estimate_stability(m, Method::explicit_euler).stable_dt, 0.0);
+}
+
+// Highest natural frequency of the finite cloth at rest: from the dense stiffness matrix
+// K = -m d(a)/d(x), built column by column from the force function.
+double finite_omega_max(const ClothSpec& spec) {
+  const ClothModel m = make_cloth_model(spec);
+  const Field3 x0 = initial_positions(spec);
+  const Field3 v = Field3::Zero(x0.rows(), 3);
+  const Eigen::Index n = x0.rows();
+  Eigen::MatrixXd k(3 * n, 3 * n);
+  const double eps = 1e-7;
+  Field3 a_plus, a_minus;
+  for (Eigen::Index col = 0; col < 3 * n; ++col) {
+    Field3 x = x0;
+    x(col % n, col / n) += eps;
+    accelerations(m, x, v, a_plus);
+    x(col % n, col / n) -= 2 * eps;
+    accelerations(m, x, v, a_minus);
+    const Field3 da = (a_plus - a_minus) / (2 * eps);
+    k.col(col) = -m.mass * Eigen::Map<const Eigen::VectorXd>(da.data(), 3 * n);
+  }
+  const Eigen::MatrixXd sym = 0.5 * (k + k.transpose());
+  return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff() / m.mass);
+}
+
+TEST(Stability, EstimateBoundsTheFiniteClothTightly) {
+  for (const auto& [name, material] : {std::pair{"canvas", *material_preset("canvas")},
+                                       std::pair{"silk", *material_preset("silk")},
+                                       std::pair{"knit", *material_preset("knit")}}) {
+    ClothSpec spec = scenes::swinging_cloth(12);
+    spec.material = material;
+    const double exact = finite_omega_max(spec);
+    const double bound = estimate_stability(make_cloth_model(spec), Method::rk4).omega_max;
+    EXPECT_GE(bound, exact * (1.0 - 1e-6)) << name;
+    EXPECT_LE(bound, exact * 1.10) << name;
+  }
+}
+
+// True when an undamped 16 x 16 swinging cloth survives 0.3 s at step dt without any of the
+// core's divergence checks firing.
+bool stays_stable(double dt) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
+  scenes::perturb(sim, id, 1e-3);
+  sim.set_sleep(SleepSettings{false});
+  Stepping stepping;
+  stepping.dt = dt;
+  stepping.auto_dt = false;
+  sim.set_stepping(stepping);
+  for (int frame = 0; frame < 30 && !sim.health(id).diverged; ++frame) sim.advance(0.01);
+  return !sim.health(id).diverged;
+}
+
+TEST(Stability, Rk4IsStableBelowTheEstimateAndCaughtAboveTheLimit) {
+  Simulation probe;
+  const ClothId id = probe.add_cloth(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
+  const double estimate = probe.stability(id).stable_dt;
+  EXPECT_TRUE(stays_stable(0.9 * estimate));
+  // Bisect for the real limit, then check that 1.5x of it is detected as divergence.
+  double lo = 0.9 * estimate;
+  double hi = 3.0 * estimate;
+  ASSERT_FALSE(stays_stable(hi));
+  for (int it = 0; it < 12; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (stays_stable(mid) ? lo : hi) = mid;
+  }
+  EXPECT_LE(estimate, lo);         // the estimate never promises more than reality
+  EXPECT_GE(estimate, 0.75 * lo);  // and is not far below it
+  EXPECT_FALSE(stays_stable(1.5 * lo));
+}
+
+TEST(Stability, AutoModePicksSubstepsUnderTheBound) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(scenes::hanging_cloth(16));
+  Stepping stepping;
+  stepping.auto_dt = true;
+  stepping.safety = 0.8;
+  sim.set_stepping(stepping);
+  const double frame = 1.0 / 60.0;
+  const int n = sim.substeps_for(id, frame);
+  EXPECT_LE(frame / n, 0.8 * sim.stability(id).stable_dt);
+  EXPECT_GT(frame / (n - 1), 0.8 * sim.stability(id).stable_dt);
+  // Stiffer springs need more substeps, right after the change.
+  Material stiff = sim.spec(id).material;
+  stiff.structural.stiffness *= 16.0;
+  sim.set_material(id, stiff);
+  EXPECT_GE(sim.substeps_for(id, frame), 2 * n);
+}
+
+}  // namespace
+}  // namespace drape

@@ -1,0 +1,111 @@
+// Free fall, rest and pins.
+
+#include <gtest/gtest.h>
+
+#include "drape/core/accelerations.hpp"
+#include "drape/core/scenes.hpp"
+#include "test_support.hpp"
+
+namespace drape {
+namespace {
+
+Stepping fixed(Method method, double dt) {
+  Stepping s;
+  s.method = method;
+  s.dt = dt;
+  return s;
+}
+
+TEST(Statics, FreeFallIsExact) {
+  // Springs at rest exert nothing, so every particle falls with x = x0 + 1/2 g t^2: RK4 and
+  // velocity Verlet integrate a constant acceleration exactly. What remains is rounding: rest
+  // lengths are exact to an ulp, and k / m = 1e6 /s^2 turns that into ~1e-11 m/s^2.
+  for (Method method : {Method::rk4, Method::velocity_verlet, Method::dopri5}) {
+    Simulation sim;
+    ClothSpec spec = scenes::swinging_cloth(8);
+    spec.pins = PinPreset::none;
+    const ClothId id = sim.add_cloth(spec);
+    sim.set_stepping(fixed(method, 2e-4));
+    const Field3 start = sim.positions(id);
+    test::run_frames(sim, 30, 1.0 / 60.0);
+    const double t = sim.time();
+    const Vec3 g = spec.forces.gravity;
+    for (Eigen::Index p = 0; p < start.rows(); ++p) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(sim.positions(id)(p, c), start(p, c) + 0.5 * g[c] * t * t, 1e-11) << method_name(method);
+        EXPECT_NEAR(sim.velocities(id)(p, c), g[c] * t, 1e-9) << method_name(method);
+      }
+    }
+  }
+}
+
+TEST(Statics, HangingClothSettlesToZeroNetForce) {
+  Simulation sim;
+  ClothSpec spec = scenes::hanging_cloth(16);
+  spec.pins = PinPreset::top_edge;
+  spec.forces.damping = 0.01;  // N*s/m per particle: settles in a few seconds
+  const ClothId id = sim.add_cloth(spec);
+  sim.set_sleep(SleepSettings{false});
+  Stepping stepping;
+  stepping.auto_dt = true;
+  sim.set_stepping(stepping);
+  test::run_frames(sim, 6 * 60, 1.0 / 60.0);
+  ASSERT_FALSE(sim.health(id).diverged);
+  Field3 a;
+  accelerations(sim.model(id), sim.positions(id), sim.velocities(id), a);
+  double worst = 0.0;  // over the free particles, m/s^2
+  for (int p = 0; p < sim.model(id).nx * (sim.model(id).ny - 1); ++p) worst = std::max(worst, a.row(p).matrix().norm());
+  EXPECT_LT(worst, 1e-3 * 9.8);  // spring forces balance gravity to 0.1 %
+  EXPECT_LT(sim.velocities(id).abs().maxCoeff(), 1e-3);
+  // It hangs below its pins and has stretched under its weight.
+  EXPECT_LT(sim.positions(id).col(1).minCoeff(), sim.spec(id).origin.y());
+  EXPECT_GT(sim.max_strain(id), 0.0);
+}
+
+TEST(Statics, PinnedParticlesNeverMove) {
+  for (Method method : all_methods()) {
+    Simulation sim;
+    const ClothId id = sim.add_cloth(scenes::hanging_cloth(16));
+    Stepping stepping = fixed(method, 2e-4);
+    stepping.tolerance = 1e-5;
+    sim.set_stepping(stepping);
+    sim.set_sleep(SleepSettings{false});
+    const Field3 start = sim.positions(id);
+    test::run_frames(sim, 10, 1.0 / 60.0);
+    for (const Pin& pin : sim.pins(id)) {
+      EXPECT_TRUE((sim.positions(id).row(pin.particle) == start.row(pin.particle)).all()) << method_name(method);
+      EXPECT_TRUE((sim.velocities(id).row(pin.particle) == 0.0).all()) << method_name(method);
+    }
+    EXPECT_FALSE(sim.health(id).diverged) << method_name(method);
+  }
+}
+
+TEST(Statics, KinematicPinFollowsItsPrescribedPath) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
+  const int corner = sim.pins(id).front().particle;
+  const Vec3 start = sim.positions(id).row(corner).transpose();
+  const Vec3 velocity(0.2, 0.0, -0.1);
+  sim.pin(id, corner, start, velocity);
+  sim.set_stepping(fixed(Method::rk4, 2e-4));
+  test::run_frames(sim, 30, 1.0 / 60.0);
+  const Vec3 end = sim.positions(id).row(corner).transpose();
+  EXPECT_LT((end - (start + sim.time() * velocity)).norm(), 1e-12);
+  EXPECT_EQ(Vec3(sim.velocities(id).row(corner).transpose()), velocity);
+}
+
+TEST(Statics, GrabDragsTheParticleToItsTarget) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
+  sim.set_stepping(fixed(Method::rk4, 2e-4));
+  const int middle = sim.model(id).index(6, 6);
+  const Vec3 target(0.3, 0.4, 0.5);
+  sim.grab(id, middle, target);
+  test::run_frames(sim, 60, 1.0 / 60.0);  // 1 s = 20 time constants
+  EXPECT_LT((Vec3(sim.positions(id).row(middle).transpose()) - target).norm(), 1e-6);
+  sim.release(id, middle);
+  EXPECT_EQ(sim.pins(id).size(), 2u);  // only the two corners remain
+}
+
+}  // namespace
+}  // namespace drape

@@ -1,0 +1,50 @@
+#pragma once
+// Helpers shared by the core's tests.
+
+#include <cstdint>
+#include <cstring>
+
+#include "drape/core/simulation.hpp"
+
+namespace drape::test {
+
+// FNV-1a over the bytes of every position and velocity: equal hashes mean bit-identical states.
+inline std::uint64_t state_hash(const Simulation& sim) {
+  std::uint64_t hash = 1469598103934665603ull;
+  const auto mix = [&hash](const Field3& f) {
+    for (Eigen::Index k = 0; k < f.size(); ++k) {
+      std::uint64_t bits;
+      std::memcpy(&bits, f.data() + k, sizeof bits);
+      for (int b = 0; b < 8; ++b) {
+        hash ^= (bits >> (8 * b)) & 0xffu;
+        hash *= 1099511628211ull;
+      }
+    }
+  };
+  for (ClothId id : sim.cloth_ids()) {
+    mix(sim.positions(id));
+    mix(sim.velocities(id));
+  }
+  return hash;
+}
+
+// Runs `frames` frames of `frame` seconds.
+inline void run_frames(Simulation& sim, int frames, double frame) {
+  for (int f = 0; f < frames; ++f) sim.advance(frame);
+}
+
+// A chain of two particles, 2 x 1: exactly one structural spring (no gravity by default).
+inline ClothSpec two_particles(double rest_length, double stiffness, double damping, double mass) {
+  ClothSpec spec;
+  spec.nx = 2;
+  spec.ny = 1;
+  spec.width = rest_length;
+  spec.height = rest_length;
+  spec.origin = Vec3::Zero();
+  spec.particle_mass = mass;
+  spec.material.structural = {stiffness, damping};
+  spec.forces.gravity = Vec3::Zero();
+  return spec;
+}
+
+}  // namespace drape::test
