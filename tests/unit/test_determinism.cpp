@@ -72,7 +72,7 @@ const Golden kGolden[] = {
     {Method::rk4, 0xa39e5749e96f4d80ull},
     {Method::velocity_verlet, 0x71db78a2f05b3ce5ull},
     {Method::symplectic_euler, 0x29343e064fb98116ull},
-    {Method::dopri5, 0xffbf1be3b64a44f7ull},
+    {Method::dopri5, 0xc6aebc3cc29c9a83ull},
 };
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {

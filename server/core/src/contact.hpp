@@ -33,9 +33,8 @@ inline Vec3 nearest_surface_point(const Obstacle& o, const Vec3& q) {
       return distance > 0.0 ? Vec3(o.center + o.radius * r / distance) : Vec3(o.center + o.radius * Vec3::UnitY());
     }
     case ObstacleShape::box: {
-      const Vec3 local = o.rotation.transpose() * (q - o.center);
-      const Vec3 clamped = local.cwiseMax(-o.half_extents).cwiseMin(o.half_extents);
-      return o.center + o.rotation * clamped;
+      const Vec3 clamped = to_box_frame(o, q).cwiseMax(-o.half_extents).cwiseMin(o.half_extents);
+      return from_box_frame(o, clamped);
     }
     case ObstacleShape::plane: return q - o.normal.dot(q - o.center) * o.normal;
   }

@@ -51,6 +51,20 @@ std::string validate(const Obstacle& o) {
   return out.str();
 }
 
+Vec3 to_box_frame(const Obstacle& box, const Vec3& world) {
+  const Vec3 d = world - box.center;
+  const Mat3& r = box.rotation;
+  return {r(0, 0) * d[0] + r(1, 0) * d[1] + r(2, 0) * d[2], r(0, 1) * d[0] + r(1, 1) * d[1] + r(2, 1) * d[2],
+          r(0, 2) * d[0] + r(1, 2) * d[1] + r(2, 2) * d[2]};
+}
+
+Vec3 from_box_frame(const Obstacle& box, const Vec3& local) {
+  const Mat3& r = box.rotation;
+  return {box.center[0] + (r(0, 0) * local[0] + r(0, 1) * local[1] + r(0, 2) * local[2]),
+          box.center[1] + (r(1, 0) * local[0] + r(1, 1) * local[1] + r(1, 2) * local[2]),
+          box.center[2] + (r(2, 0) * local[0] + r(2, 1) * local[1] + r(2, 2) * local[2])};
+}
+
 Aabb bounds(const Obstacle& o) {
   Aabb box;
   switch (o.shape) {
@@ -59,7 +73,11 @@ Aabb bounds(const Obstacle& o) {
       box.hi = o.center.array() + o.radius;
       break;
     case ObstacleShape::box: {
-      const Vec3 reach = o.rotation.cwiseAbs() * o.half_extents;
+      Vec3 reach;  // |R| h, the half size of the box's bounds
+      for (int c = 0; c < 3; ++c) {
+        reach[c] = std::abs(o.rotation(c, 0)) * o.half_extents[0] + std::abs(o.rotation(c, 1)) * o.half_extents[1] +
+                   std::abs(o.rotation(c, 2)) * o.half_extents[2];
+      }
       box.lo = o.center - reach;
       box.hi = o.center + reach;
       break;
@@ -84,7 +102,7 @@ std::optional<Penetration> penetration(const Obstacle& o, const Vec3& p) {
       return Penetration{o.center + o.radius * n, n, o.radius - distance};
     }
     case ObstacleShape::box: {
-      const Vec3 q = o.rotation.transpose() * (p - o.center);  // box frame
+      const Vec3 q = to_box_frame(o, p);
       const Vec3 gap = o.half_extents - q.cwiseAbs();            // > 0 on every axis when inside
       if ((gap.array() <= 0.0).any()) return std::nullopt;
       Eigen::Index axis = 0;
@@ -92,7 +110,7 @@ std::optional<Penetration> penetration(const Obstacle& o, const Vec3& p) {
       const double side = q[axis] < 0.0 ? -1.0 : 1.0;
       Vec3 surface = q;
       surface[axis] = side * o.half_extents[axis];
-      return Penetration{o.center + o.rotation * surface, side * o.rotation.col(axis), gap[axis]};
+      return Penetration{from_box_frame(o, surface), side * o.rotation.col(axis), gap[axis]};
     }
     case ObstacleShape::plane: {
       const double height = o.normal.dot(p - o.center);

@@ -1,6 +1,5 @@
 #include "drape/core/stability.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,14 +9,27 @@
 namespace drape {
 namespace {
 
-using Mat2 = Eigen::Matrix2d;
+// The estimate is written in plain scalar arithmetic (no Eigen products, which fuse
+// multiply-adds on some CPUs) so that it, and every step count derived from it, is the same on
+// every build.
 
-constexpr int kThetaSamples = 33;         // per axis over [0, pi]
+// A 2x2 matrix [[a, b], [c, d]].
+struct Mat2 {
+  double a, b, c, d;
+  static Mat2 identity() { return {1.0, 0.0, 0.0, 1.0}; }
+  Mat2 operator*(const Mat2& o) const {
+    return {a * o.a + b * o.c, a * o.b + b * o.d, c * o.a + d * o.c, c * o.b + d * o.d};
+  }
+  Mat2 operator+(const Mat2& o) const { return {a + o.a, b + o.b, c + o.c, d + o.d}; }
+  Mat2 scaled(double s) const { return {s * a, s * b, s * c, s * d}; }
+};
+
+constexpr int kThetaSamples = 33;              // per axis over [0, pi]
 constexpr double kStableRadius = 1.0 + 1e-12;  // |eigenvalue| allowed for rounding
 
 double spectral_radius(const Mat2& m) {
-  const double half_trace = 0.5 * m.trace();
-  const double det = m.determinant();
+  const double half_trace = 0.5 * (m.a + m.d);
+  const double det = m.a * m.d - m.b * m.c;
   const double disc = half_trace * half_trace - det;
   if (disc < 0.0) return std::sqrt(det);  // complex pair: |lambda|^2 = det
   const double root = std::sqrt(disc);
@@ -26,15 +38,15 @@ double spectral_radius(const Mat2& m) {
 
 // sum_{k=0}^{n} z^k / k! + extra * z^(n+1) for the 2x2 matrix z = hA.
 Mat2 taylor(const Mat2& z, int n, double extra) {
-  Mat2 power = Mat2::Identity();  // z^k
-  Mat2 sum = Mat2::Identity();
+  Mat2 power = Mat2::identity();  // z^k
+  Mat2 sum = Mat2::identity();
   double factorial = 1.0;
   for (int k = 1; k <= n; ++k) {
     power = power * z;
     factorial *= k;
-    sum += power / factorial;
+    sum = sum + power.scaled(1.0 / factorial);
   }
-  return sum + extra * (power * z);
+  return sum + (power * z).scaled(extra);
 }
 
 // Explicit Euler in closed form: the eigenvalues lambda of A must satisfy |1 + h lambda| <= 1.
@@ -47,26 +59,30 @@ double explicit_euler_limit(double omega, double gamma) {
   return fastest > 0.0 ? 2.0 / fastest : std::numeric_limits<double>::infinity();
 }
 
+// A mode of the linearised lattice: omega^2 = lambda / m and its damping rate gamma.
+struct Mode {
+  double lambda;  // N/m
+  double gamma;   // 1/s
+};
+
 }  // namespace
 
 double amplification(Method method, double omega, double gamma, double h) {
   const double w2 = omega * omega;
-  Mat2 a;
-  a << 0.0, 1.0, -w2, -gamma;  // d/dt (x, v) = A (x, v)
+  const Mat2 hz = {0.0, h, -h * w2, -h * gamma};  // h A, with d/dt (x, v) = A (x, v)
   switch (method) {
-    case Method::explicit_euler: return spectral_radius(Mat2::Identity() + h * a);
+    case Method::explicit_euler: return spectral_radius(Mat2::identity() + hz);
     case Method::symplectic_euler:
     case Method::velocity_verlet: {
       // Velocity Verlet reusing the last step's acceleration is leapfrog: on the state
-      // (x, u = v_half of the previous step) it is exactly symplectic Euler, damping included.
-      Mat2 m;  // v' = (1 - h gamma) v - h w2 x, x' = x + h v'
-      m << 1.0 - h * h * w2, h * (1.0 - h * gamma), -h * w2, 1.0 - h * gamma;
-      return spectral_radius(m);
+      // (x, u = v_half of the previous step) it is exactly symplectic Euler, damping included:
+      // v' = (1 - h gamma) v - h w2 x, x' = x + h v'.
+      return spectral_radius({1.0 - h * h * w2, h * (1.0 - h * gamma), -h * w2, 1.0 - h * gamma});
     }
-    case Method::rk4: return spectral_radius(taylor(h * a, 4, 0.0));
+    case Method::rk4: return spectral_radius(taylor(hz, 4, 0.0));
     case Method::dopri5:
       // Stability function of the 5th-order Dormand-Prince solution: sum_{k<=5} z^k/k! + z^6/600.
-      return spectral_radius(taylor(h * a, 5, 1.0 / 600.0));
+      return spectral_radius(taylor(hz, 5, 1.0 / 600.0));
   }
   return 0.0;
 }
@@ -87,39 +103,63 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
     for (int b = 0; b < kThetaSamples; ++b) {
       const double tx = kPi * a / (kThetaSamples - 1);
       const double ty = kPi * b / (kThetaSamples - 1);
-      Mat3 k = Mat3::Zero();
-      Mat3 c = Mat3::Zero();
+      // Every spring lies in the cloth's plane, so K(theta) splits into an in-plane 2x2 block
+      // [[kxx, kxy], [kxy, kyy]] and the out-of-plane stiffness kzz (tension only); C(theta)
+      // has only the in-plane block.
+      double kxx = 0.0, kxy = 0.0, kyy = 0.0, kzz = 0.0;
+      double cxx = 0.0, cxy = 0.0, cyy = 0.0;
       for (const SpringFamily& f : model.springs) {
         if (f.dj >= model.ny || std::abs(f.di) >= model.nx) continue;  // the family has no spring
-        const Vec3 n = Vec3(f.di * model.cell_u, f.dj * model.cell_v, 0.0) / f.rest_length;
-        const Mat3 along = n * n.transpose();
+        const double nx = f.di * model.cell_u / f.rest_length;
+        const double ny = f.dj * model.cell_v / f.rest_length;
         const double phase = 2.0 * (1.0 - std::cos(tx * f.di + ty * f.dj));
-        k += f.stiffness * phase * (along + tension * (Mat3::Identity() - along));
-        c += f.damping * phase * along;
+        const double k = f.stiffness * phase;
+        const double c = f.damping * phase;
+        // k (n n^T + tension (I - n n^T)) = k ((1 - tension) n n^T + tension I)
+        kxx += k * ((1.0 - tension) * nx * nx + tension);
+        kxy += k * (1.0 - tension) * nx * ny;
+        kyy += k * ((1.0 - tension) * ny * ny + tension);
+        kzz += k * tension;
+        cxx += c * nx * nx;
+        cxy += c * nx * ny;
+        cyy += c * ny * ny;
       }
-      const Eigen::SelfAdjointEigenSolver<Mat3> eig(k);
-      for (int e = 0; e < 3; ++e) {
-        const double lambda = std::max(0.0, eig.eigenvalues()[e]);
-        const Vec3 mode = eig.eigenvectors().col(e);
-        const double omega = std::sqrt(lambda / model.mass);
-        const double gamma = mode.dot(c * mode) / model.mass + uniform_gamma;
-        if (lambda > best_lambda) {
-          best_lambda = lambda;
+      // In-plane eigenpairs: lambda = mean +- radius, eigenvector (kxy, lambda - kxx) or, when
+      // kxy = 0, the coordinate axes.
+      const double mean = 0.5 * (kxx + kyy);
+      const double radius = std::hypot(0.5 * (kxx - kyy), kxy);
+      Mode modes[3];
+      int count = 0;
+      for (double lambda : {mean + radius, mean - radius}) {
+        double ex = kxy, ey = lambda - kxx;
+        if (std::abs(ex) + std::abs(ey) < 1e-300 * (1.0 + std::abs(lambda))) {
+          ex = std::abs(lambda - kxx) <= std::abs(lambda - kyy) ? 1.0 : 0.0;
+          ey = 1.0 - ex;
+        }
+        const double norm2 = ex * ex + ey * ey;
+        const double damping = (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
+        modes[count++] = {std::max(0.0, lambda), damping / model.mass + uniform_gamma};
+      }
+      modes[count++] = {kzz, uniform_gamma};
+      for (const Mode& mode : modes) {
+        const double omega = std::sqrt(mode.lambda / model.mass);
+        if (mode.lambda > best_lambda) {
+          best_lambda = mode.lambda;
           out.omega_max = omega;
-          out.gamma_max = gamma;
+          out.gamma_max = mode.gamma;
         }
         if (method == Method::explicit_euler) {
-          h_limit = std::min(h_limit, explicit_euler_limit(omega, gamma));
+          h_limit = std::min(h_limit, explicit_euler_limit(omega, mode.gamma));
           continue;
         }
-        if (std::isfinite(h_limit) && amplification(method, omega, gamma, h_limit) <= kStableRadius) continue;
+        if (std::isfinite(h_limit) && amplification(method, omega, mode.gamma, h_limit) <= kStableRadius) continue;
         // Bisect for the largest stable h of this mode, below the current limit.
         double lo = 0.0;
-        double hi = std::isfinite(h_limit) ? h_limit : 16.0 / std::max({omega, gamma, 1e-9});
-        while (amplification(method, omega, gamma, hi) <= kStableRadius && hi < 1e6) hi *= 2.0;
+        double hi = std::isfinite(h_limit) ? h_limit : 16.0 / std::max({omega, mode.gamma, 1e-9});
+        while (amplification(method, omega, mode.gamma, hi) <= kStableRadius && hi < 1e6) hi *= 2.0;
         for (int it = 0; it < 100 && hi - lo > 1e-15 * hi; ++it) {
           const double mid = 0.5 * (lo + hi);
-          (amplification(method, omega, gamma, mid) <= kStableRadius ? lo : hi) = mid;
+          (amplification(method, omega, mode.gamma, mid) <= kStableRadius ? lo : hi) = mid;
         }
         h_limit = std::min(h_limit, lo);
       }

@@ -55,6 +55,11 @@ struct Penetration {
 };
 std::optional<Penetration> penetration(const Obstacle& obstacle, const Vec3& point);
 
+// A box's local frame: local = R^T (world - center), world = center + R local. Written out as
+// scalar sums so that results do not depend on the instruction set (no fused multiply-adds).
+Vec3 to_box_frame(const Obstacle& box, const Vec3& world);
+Vec3 from_box_frame(const Obstacle& box, const Vec3& local);
+
 // True if some point of the box [lo, hi] could be inside the obstacle (a conservative test).
 bool may_touch(const Obstacle& obstacle, const Aabb& box);
 
