@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "drape/core/scenes.hpp"
@@ -51,11 +53,15 @@ double observed_order(Method method, double coarsest_dt, int levels) {
     sxx += log_h[k] * log_h[k];
     sxy += log_h[k] * log_d[k];
   }
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  const double order = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  std::printf("%s: observed order %.3f over dt %.3g .. %.3g\n", std::string(method_name(method)).c_str(), order,
+              coarsest_dt, coarsest_dt / std::pow(2.0, levels));
+  return order;
 }
 
 TEST(Convergence, Rk4IsFourthOrder) {
-  const double p = observed_order(Method::rk4, 2e-4, 3);
+  // Asymptotic from 1e-4 s down (omega_max h <= 0.4); above it the stiff modes lower the slope.
+  const double p = observed_order(Method::rk4, 1e-4, 3);
   EXPECT_NEAR(p, 4.0, 0.2);
 }
 

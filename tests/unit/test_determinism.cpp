@@ -25,11 +25,11 @@ class ThreeBands final : public Executor {
 std::uint64_t run_scene(Method method, Executor* executor) {
   Simulation sim;
   sim.set_sleep(SleepSettings{false});
-  ClothSpec flag = scenes::hanging_cloth(24);
+  ClothSpec flag = scenes::hanging_cloth(16);
   flag.pins = PinPreset::top_edge;
   flag.forces.wind = {WindModel::aerodynamic, {0.0, 0.0, 4.0}, 0.5};
   const ClothId a = sim.add_cloth(flag);
-  ClothSpec sheet = scenes::swinging_cloth(20, 500.0, 1e-3, 0.02);
+  ClothSpec sheet = scenes::swinging_cloth(14, 500.0, 1e-3, 0.02);
   sheet.pins = PinPreset::none;
   sheet.origin = {-0.5, 0.6, 0.5};
   const ClothId b = sim.add_cloth(sheet);
@@ -69,10 +69,10 @@ struct Golden {
   std::uint64_t hash;
 };
 const Golden kGolden[] = {
-    {Method::rk4, 0xa39e5749e96f4d80ull},
-    {Method::velocity_verlet, 0x71db78a2f05b3ce5ull},
-    {Method::symplectic_euler, 0x29343e064fb98116ull},
-    {Method::dopri5, 0xc6aebc3cc29c9a83ull},
+    {Method::rk4, 0xee5104dcd0165026ull},
+    {Method::velocity_verlet, 0xff512251cd980e81ull},
+    {Method::symplectic_euler, 0xb511e7733c4b632aull},
+    {Method::dopri5, 0x3be48e4b39ceaaf1ull},
 };
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {

@@ -82,3 +82,48 @@ TEST(Validation, NamesRoundTrip) {
 
 }  // namespace
 }  // namespace drape
+
+namespace drape {
+namespace {
+
+TEST(Lattice, ParticlesPerMetreSetsTheCounts) {
+  ClothSpec spec;
+  spec.width = 2.0;
+  spec.height = 0.5;
+  spec.particles_per_metre = 20.0;
+  const ClothSpec resolved = resolve_lattice(spec);
+  EXPECT_EQ(resolved.nx, 41);
+  EXPECT_EQ(resolved.ny, 11);
+  const ClothModel m = make_cloth_model(spec);
+  EXPECT_DOUBLE_EQ(m.cell_u, 0.05);
+  EXPECT_DOUBLE_EQ(m.cell_v, 0.05);
+  Simulation sim;
+  const ClothId id = sim.add_cloth(spec);
+  EXPECT_EQ(sim.model(id).particle_count(), 41 * 11);
+  EXPECT_EQ(sim.spec(id).nx, 41);
+  spec.particles_per_metre = -1.0;
+  EXPECT_NE(validate(spec).find("particles_per_metre"), std::string::npos);
+}
+
+TEST(Lattice, ArealDensitySetsTheParticleMass) {
+  ClothSpec spec;
+  spec.width = 1.0;
+  spec.height = 2.0;
+  spec.nx = 10;
+  spec.ny = 20;
+  spec.areal_density = 0.2;  // kg/m^2: 0.4 kg over 200 particles
+  EXPECT_DOUBLE_EQ(make_cloth_model(spec).mass, 0.002);
+}
+
+TEST(Lattice, FixedSubstepsOverrideDt) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(ClothSpec{});
+  Stepping stepping;
+  stepping.substeps = 7;
+  sim.set_stepping(stepping);
+  EXPECT_EQ(sim.substeps_for(id, 1.0 / 60.0), 7);
+  EXPECT_EQ(sim.advance(1.0 / 60.0).substeps, 7);
+}
+
+}  // namespace
+}  // namespace drape

@@ -1,5 +1,6 @@
 #include "drape/core/cloth.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -34,8 +35,26 @@ std::optional<PinPreset> parse_pin_preset(std::string_view name) {
   return std::nullopt;
 }
 
-std::string validate(const ClothSpec& spec, long max_particles) {
+ClothSpec resolve_lattice(const ClothSpec& spec) {
+  if (!(spec.particles_per_metre > 0.0)) return spec;
+  ClothSpec out = spec;
+  const auto count = [&](double size) {
+    const double n = std::round(size * spec.particles_per_metre) + 1.0;
+    return static_cast<int>(std::clamp(n, 1.0, static_cast<double>(kMaxSide + 1)));
+  };
+  out.nx = count(spec.width);
+  out.ny = count(spec.height);
+  out.particles_per_metre = 0.0;
+  return out;
+}
+
+std::string validate(const ClothSpec& unresolved, long max_particles) {
   std::ostringstream out;
+  if (!(std::isfinite(unresolved.particles_per_metre) && unresolved.particles_per_metre >= 0.0 &&
+        unresolved.particles_per_metre <= 1e4)) {
+    return "particles_per_metre must be a finite number in [0, 1e4] 1/m";
+  }
+  const ClothSpec spec = resolve_lattice(unresolved);
   const auto positive = [](double x, double hi) { return std::isfinite(x) && x > 0.0 && x <= hi; };
   if (!positive(spec.width, 1e4) || !positive(spec.height, 1e4)) {
     out << "width and height must be finite numbers in (0, 1e4] m";
@@ -72,7 +91,8 @@ void apply_material(ClothModel& model, const Material& material) {
   }
 }
 
-ClothModel make_cloth_model(const ClothSpec& spec) {
+ClothModel make_cloth_model(const ClothSpec& unresolved) {
+  const ClothSpec spec = resolve_lattice(unresolved);
   ClothModel m;
   m.nx = spec.nx;
   m.ny = spec.ny;
@@ -95,7 +115,8 @@ ClothModel make_cloth_model(const ClothSpec& spec) {
   return m;
 }
 
-Field3 initial_positions(const ClothSpec& spec) {
+Field3 initial_positions(const ClothSpec& unresolved) {
+  const ClothSpec spec = resolve_lattice(unresolved);
   const auto [u, v] = plane_axes(spec);
   const ClothModel m = make_cloth_model(spec);
   Field3 x(static_cast<Eigen::Index>(spec.nx) * spec.ny, 3);

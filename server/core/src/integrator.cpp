@@ -48,6 +48,8 @@ std::string validate(const Stepping& stepping) {
     out << "safety must be a number in (0, 1], got " << stepping.safety;
   } else if (!std::isfinite(stepping.tolerance) || stepping.tolerance < 1e-14 || stepping.tolerance > 1.0) {
     out << "tolerance must be a number in [1e-14, 1], got " << stepping.tolerance;
+  } else if (stepping.substeps < 0 || stepping.substeps > 10000000) {
+    out << "substeps must be 0 (derive from dt) or a whole number up to 1e7, got " << stepping.substeps;
   } else if (stepping.max_substeps < 1 || stepping.max_substeps > 10000000) {
     out << "max_substeps must be in [1, 1e7], got " << stepping.max_substeps;
   }

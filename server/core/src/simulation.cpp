@@ -124,6 +124,7 @@ struct Simulation::World {
   }
 
   int substeps(const ClothData& d, double duration) const {
+    if (stepping.substeps > 0) return std::min(stepping.substeps, stepping.max_substeps);
     const double n = std::ceil(duration / step_cap(d) * (1.0 - 1e-12));
     return static_cast<int>(std::clamp(n, 1.0, static_cast<double>(stepping.max_substeps)));
   }
@@ -357,8 +358,9 @@ ClothId Simulation::add_cloth(const ClothSpec& spec) {
   return id;
 }
 
-void Simulation::reset_cloth(ClothId id, const ClothSpec& spec) {
-  assert(validate(spec).empty());
+void Simulation::reset_cloth(ClothId id, const ClothSpec& unresolved) {
+  assert(validate(unresolved).empty());
+  const ClothSpec spec = resolve_lattice(unresolved);
   ClothEntry& e = m_world->cloth(id);
   ClothData& d = e.data;
   d.spec = spec;

@@ -31,6 +31,8 @@ struct ClothSpec {
   double height = 1.0;                   // m, along v_axis
   int nx = 32;                           // particles along u, >= 1
   int ny = 32;                           // particles along v, >= 1 (nx * ny >= 2)
+  double particles_per_metre = 0.0;      // 1/m; if > 0 it sets nx = round(width * ppm) + 1 and
+                                         // ny = round(height * ppm) + 1 (see resolve_lattice)
   Vec3 origin{-0.5, 0.0, 0.0};           // m, position of particle (0, 0)
   Vec3 u_axis{1.0, 0.0, 0.0};            // unit vector, made orthonormal with v_axis
   Vec3 v_axis{0.0, 1.0, 0.0};            // unit vector
@@ -40,6 +42,10 @@ struct ClothSpec {
   ExternalForces forces{};
   PinPreset pins = PinPreset::none;
 };
+
+// The spec with nx and ny worked out from particles_per_metre when that is set (and then
+// particles_per_metre = 0), unchanged otherwise. The simulation stores resolved specs.
+ClothSpec resolve_lattice(const ClothSpec& spec);
 
 // Empty if valid, otherwise a readable reason. max_particles <= 0 means no limit.
 std::string validate(const ClothSpec& spec, long max_particles = 0);

@@ -24,11 +24,13 @@ int method_order(Method method);
 // where h = dt with auto_dt off, and h = min(dt, safety * stable_dt) with it on (the default),
 // stable_dt being the core's stable-step estimate for the cloth (see stability.hpp). A method
 // unstable at every step (explicit Euler without damping) has stable_dt = 0 and gets h = dt.
-// dopri5 adapts its step to the tolerance instead, never above that same h.
+// With substeps > 0 every frame is exactly that many equal steps instead, whatever dt says.
+// dopri5 adapts its step to the tolerance instead, never above h.
 struct Stepping {
   Method method = Method::rk4;
   double dt = 1.0 / 600.0;  // s, largest step, > 0
   bool auto_dt = true;      // keep every step under safety * stable_dt
+  int substeps = 0;         // if > 0: exactly this many steps per frame
   double safety = 0.8;      // in (0, 1]
   double tolerance = 1e-6;  // dopri5: mixed absolute/relative error per step (m and m/s)
   int max_substeps = 100000;  // cap on steps per frame; a frame that needs more is cut short
