@@ -134,17 +134,21 @@ TEST(Collisions, MovingBallCarriesTheClothWithoutPenetrating) {
   EXPECT_GT(sim.positions(id).col(1).mean(), 0.2);  // the cloth went up with it
 }
 
-// A pair of particles lying on the ground while the ground slides along x at 1 m/s: friction
+// A pair of particles lying on the ground while the ground slides along x at 1 m/s (across the
+// spring, which stays at rest): friction
 // acts on the velocity relative to the ground, so they accelerate at mu_k g until they move
 // with it, then stick.
-TEST(Collisions, FrictionUsesTheObstacleVelocity) {
-  Simulation sim;
+// Two particles 0.1 m apart along x, resting at the origin on whatever plane follows, in gravity.
+ClothId add_resting_pair(Simulation& sim) {
   sim.set_sleep(SleepSettings{false});
   ClothSpec pair = test::two_particles(0.1, 100.0, 0.0, 0.01);
-  pair.u_axis = Vec3::UnitZ();
-  pair.v_axis = Vec3::UnitX();
   pair.forces.gravity = {0.0, -9.8, 0.0};
-  const ClothId id = sim.add_cloth(pair);
+  return sim.add_cloth(pair);
+}
+
+TEST(Collisions, FrictionUsesTheObstacleVelocity) {
+  Simulation sim;
+  const ClothId id = add_resting_pair(sim);
   Obstacle belt;
   belt.shape = ObstacleShape::plane;
   belt.velocity = {1.0, 0.0, 0.0};
@@ -164,12 +168,7 @@ TEST(Collisions, FrictionUsesTheObstacleVelocity) {
 // A particle pair resting on a floor that rises at 0.5 m/s is lifted with it.
 TEST(Collisions, RisingFloorLiftsWhatRestsOnIt) {
   Simulation sim;
-  sim.set_sleep(SleepSettings{false});
-  ClothSpec pair = test::two_particles(0.1, 100.0, 0.0, 0.01);
-  pair.u_axis = Vec3::UnitX();
-  pair.v_axis = Vec3::UnitZ();
-  pair.forces.gravity = {0.0, -9.8, 0.0};
-  const ClothId id = sim.add_cloth(pair);
+  const ClothId id = add_resting_pair(sim);
   Obstacle floor;
   floor.shape = ObstacleShape::plane;
   floor.velocity = {0.0, 0.5, 0.0};

@@ -23,13 +23,7 @@ constexpr double kHorizon = 0.2;  // s
 
 Field3 final_positions(Method method, double dt) {
   Simulation sim;
-  const ClothId id = sim.add_cloth(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
-  scenes::perturb(sim, id, 1e-3);
-  sim.set_sleep(SleepSettings{false});
-  Stepping stepping;
-  stepping.method = method;
-  stepping.dt = dt;
-  sim.set_stepping(stepping);
+  const ClothId id = test::add_swinging_cloth(sim, 16, method, dt);
   const int frames = 20;
   test::run_frames(sim, frames, kHorizon / frames);
   EXPECT_FALSE(sim.health(id).diverged) << method_name(method) << " at dt " << dt;

@@ -18,13 +18,7 @@ struct EnergyTrace {
 
 EnergyTrace trace(Method method, double dt, double duration, int frames) {
   Simulation sim;
-  const ClothId id = sim.add_cloth(scenes::swinging_cloth(12, 1e3, 1e-3, 0.0));
-  scenes::perturb(sim, id, 1e-3);
-  sim.set_sleep(SleepSettings{false});
-  Stepping stepping;
-  stepping.method = method;
-  stepping.dt = dt;
-  sim.set_stepping(stepping);
+  const ClothId id = test::add_swinging_cloth(sim, 12, method, dt);
   const double e0 = sim.energy(id).total();
   // Scale: the energy gravity turns into motion over the run, m g times the cloth's size.
   const double scale = 144 * 1e-3 * 9.8 * 1.0;

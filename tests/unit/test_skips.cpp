@@ -90,17 +90,24 @@ TEST(Skips, PinnedParticlesAreNotIntegrated) {
   }
 }
 
-TEST(Skips, ClothAtRestSleepsAndWakesOnChange) {
-  Simulation sim;
+// A damped 12 x 12 cloth hanging from its top edge, which falls asleep within 10 s.
+ClothSpec settling_cloth() {
   ClothSpec spec = scenes::hanging_cloth(12);
   spec.pins = PinPreset::top_edge;
   spec.forces.damping = 0.02;
-  const ClothId id = sim.add_cloth(spec);
-  Stepping stepping;
-  stepping.auto_dt = true;
-  sim.set_stepping(stepping);
+  return spec;
+}
+
+ClothId add_sleeping_cloth(Simulation& sim) {
+  const ClothId id = sim.add_cloth(settling_cloth());
   sim.set_sleep(SleepSettings{true, 1e-4, 0.5});
   test::run_frames(sim, 10 * 60, 1.0 / 60.0);
+  return id;
+}
+
+TEST(Skips, ClothAtRestSleepsAndWakesOnChange) {
+  Simulation sim;
+  const ClothId id = add_sleeping_cloth(sim);
   ASSERT_TRUE(sim.asleep(id));
   const std::uint64_t steps = sim.counters().steps;
   const std::uint64_t hash = test::state_hash(sim);
@@ -111,8 +118,7 @@ TEST(Skips, ClothAtRestSleepsAndWakesOnChange) {
 
   // Its rest state is the state a never-sleeping cloth reaches, to within the sleep speed.
   Simulation awake;
-  const ClothId other = awake.add_cloth(spec);
-  awake.set_stepping(stepping);
+  const ClothId other = awake.add_cloth(settling_cloth());
   awake.set_sleep(SleepSettings{false});
   test::run_frames(awake, 11 * 60, 1.0 / 60.0);
   EXPECT_LT((awake.positions(other) - sim.positions(id)).abs().maxCoeff(), 1e-3);
@@ -128,15 +134,7 @@ TEST(Skips, ClothAtRestSleepsAndWakesOnChange) {
 
 TEST(Skips, MovingObstacleWakesASleepingCloth) {
   Simulation sim;
-  ClothSpec spec = scenes::hanging_cloth(12);
-  spec.pins = PinPreset::top_edge;
-  spec.forces.damping = 0.02;
-  const ClothId id = sim.add_cloth(spec);
-  Stepping stepping;
-  stepping.auto_dt = true;
-  sim.set_stepping(stepping);
-  sim.set_sleep(SleepSettings{true, 1e-4, 0.5});
-  test::run_frames(sim, 10 * 60, 1.0 / 60.0);
+  const ClothId id = add_sleeping_cloth(sim);
   ASSERT_TRUE(sim.asleep(id));
   Obstacle ball;
   ball.center = {0.0, 0.5, 3.0};

@@ -74,13 +74,7 @@ TEST(Stability, EstimateBoundsTheFiniteClothTightly) {
 // core's divergence checks firing.
 bool stays_stable(double dt) {
   Simulation sim;
-  const ClothId id = sim.add_cloth(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
-  scenes::perturb(sim, id, 1e-3);
-  sim.set_sleep(SleepSettings{false});
-  Stepping stepping;
-  stepping.dt = dt;
-  stepping.auto_dt = false;
-  sim.set_stepping(stepping);
+  const ClothId id = test::add_swinging_cloth(sim, 16, Method::rk4, dt);
   for (int frame = 0; frame < 30 && !sim.health(id).diverged; ++frame) sim.advance(0.01);
   return !sim.health(id).diverged;
 }

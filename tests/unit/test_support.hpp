@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "drape/core/scenes.hpp"
 #include "drape/core/simulation.hpp"
 
 namespace drape::test {
@@ -45,6 +46,20 @@ inline ClothSpec two_particles(double rest_length, double stiffness, double damp
   spec.material.structural = {stiffness, damping};
   spec.forces.gravity = Vec3::Zero();
   return spec;
+}
+
+// The accuracy reference scene: an undamped n x n swinging cloth, perturbed by 1 mm, not
+// sleeping, stepped with the given method at the given fixed step.
+inline ClothId add_swinging_cloth(Simulation& sim, int n, Method method, double dt) {
+  const ClothId id = sim.add_cloth(scenes::swinging_cloth(n, 1e3, 1e-3, 0.0));
+  scenes::perturb(sim, id, 1e-3);
+  sim.set_sleep(SleepSettings{false});
+  Stepping stepping;
+  stepping.method = method;
+  stepping.dt = dt;
+  stepping.auto_dt = false;
+  sim.set_stepping(stepping);
+  return id;
 }
 
 }  // namespace drape::test

@@ -333,17 +333,28 @@ bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
   }
   ws.stage_v[0] = v;
   for (int s = 1; s < kStages; ++s) {
-    const MutableFieldView xs = mutable_view(ws.xs), vs = mutable_view(ws.stage_v[s]);
     for_free_runs(ctx, [&](int begin, int end) {
       for (int c = 0; c < 3; ++c) {
+        const double* __restrict x0 = x.col(c).data();
+        const double* __restrict v0 = v.col(c).data();
+        double* __restrict xs = ws.xs.col(c).data();
+        double* __restrict vs = ws.stage_v[s].col(c).data();
         for (int i = begin; i < end; ++i) {
-          double dx = 0.0, dv = 0.0;
-          for (int m = 0; m < s; ++m) {
-            dx += kA[s][m] * ws.stage_v[m](i, c);
-            dv += kA[s][m] * ws.stage_a[m](i, c);
+          xs[i] = 0.0;
+          vs[i] = 0.0;
+        }
+        for (int m = 0; m < s; ++m) {  // accumulate a_sm V_m and a_sm A_m, stage by stage
+          const double* __restrict vm = ws.stage_v[m].col(c).data();
+          const double* __restrict am = ws.stage_a[m].col(c).data();
+          const double a = kA[s][m];
+          for (int i = begin; i < end; ++i) {
+            xs[i] += a * vm[i];
+            vs[i] += a * am[i];
           }
-          xs.c[c][i] = x(i, c) + h * dx;
-          vs.c[c][i] = v(i, c) + h * dv;
+        }
+        for (int i = begin; i < end; ++i) {
+          xs[i] = x0[i] + h * xs[i];
+          vs[i] = v0[i] + h * vs[i];
         }
       }
     });
@@ -362,11 +373,12 @@ bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
           for (int i = j * nx + i0; i < j * nx + i1; ++i) {
             double ex = 0.0, ev = 0.0;
             for (int m = 0; m < kStages; ++m) {
-              ex += kE[m] * ws.stage_v[m](i, c);
-              ev += kE[m] * ws.stage_a[m](i, c);
+              ex += kE[m] * ws.stage_v[m].col(c).data()[i];
+              ev += kE[m] * ws.stage_a[m].col(c).data()[i];
             }
-            const double sx = tol * (1.0 + std::max(std::abs(x(i, c)), std::abs(ws.xs(i, c))));
-            const double sv = tol * (1.0 + std::max(std::abs(v(i, c)), std::abs(ws.stage_v[6](i, c))));
+            const double sx = tol * (1.0 + std::max(std::abs(x.col(c).data()[i]), std::abs(ws.xs.col(c).data()[i])));
+            const double sv =
+                tol * (1.0 + std::max(std::abs(v.col(c).data()[i]), std::abs(ws.stage_v[6].col(c).data()[i])));
             sum += (h * ex / sx) * (h * ex / sx) + (h * ev / sv) * (h * ev / sv);
           }
         }
