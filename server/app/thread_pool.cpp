@@ -4,7 +4,7 @@
 
 namespace drape {
 namespace {
-constexpr int kSpinRounds = 20000;  // about 50-100 us of polling before a worker sleeps
+constexpr int kSpinRounds = 4000;  // polls (pauses, then yields) before a worker sleeps: ~1-2 ms
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -52,8 +52,15 @@ void ThreadPool::run(int tasks, void* context, void (*task)(void*, int)) {
   m_wake.notify_all();
   work();
   // Every worker acknowledges every generation, so none is still inside this job afterwards.
+  // After a short spin, yield: a worker that shares this core must get to run.
   const int workers = static_cast<int>(m_workers.size());
-  while (m_finished.load(std::memory_order_acquire) < workers) cpu_relax();
+  for (int spin = 0; m_finished.load(std::memory_order_acquire) < workers; ++spin) {
+    if (spin < kSpinRounds / 16) {
+      cpu_relax();
+    } else {
+      std::this_thread::yield();
+    }
+  }
 }
 
 void ThreadPool::worker_loop() {
@@ -61,7 +68,11 @@ void ThreadPool::worker_loop() {
   for (;;) {
     std::uint64_t now = m_generation.load(std::memory_order_acquire);
     for (int spin = 0; now == seen && spin < kSpinRounds && !m_stop.load(std::memory_order_relaxed); ++spin) {
-      cpu_relax();
+      if (spin < kSpinRounds / 16) {
+        cpu_relax();
+      } else {
+        std::this_thread::yield();  // let the thread that posts the next job run if it shares this core
+      }
       now = m_generation.load(std::memory_order_acquire);
     }
     if (now == seen) {

@@ -2,9 +2,10 @@
 //
 // BM_Step/<method>/<n>/threads:<t> steps drape::scenes::hanging_cloth(n) (n x n particles, two
 // top corners pinned, sleep disabled) on t threads, with the same fixed dt for every method:
-// half of RK4's stable-step estimate for that cloth. One timed iteration is one
-// sim.advance(dt): exactly one step for the fixed-step methods, since the duration is dt;
-// dopri5 (tolerance 1e-6) adapts its step, so it is counted per accepted step. Warm-up steps
+// half of RK4's stable-step estimate for that cloth. One timed iteration is one frame,
+// sim.advance(kStepsPerFrame * dt): that many steps for the fixed-step methods, so the
+// per-frame checks (strain, last good state) are amortised as in a real run; dopri5
+// (tolerance 1e-6) adapts its step, so it is counted per accepted step. Warm-up steps
 // before timing are excluded, and every few iterations (restore_interval) the post-warm-up
 // snapshot is restored outside the timed region, so every batch measures the same state (and
 // explicit Euler, unstable at this dt, never gets far). Items processed are particle-steps
@@ -29,12 +30,13 @@
 namespace {
 
 constexpr int kWarmUpSteps = 16;
+constexpr int kStepsPerFrame = 8;
 constexpr double kDopriTolerance = 1e-6;
 
-// Timed iterations between restores of the snapshot. Explicit Euler is unstable at this dt
-// (its stiffest mode grows by about sqrt(3) per step): the cloth diverges some 30 steps after
-// its flat start, so its batches stop well before that.
-int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 8 : 64; }
+// Timed frames between restores of the snapshot. Explicit Euler is unstable at this dt (its
+// stiffest mode grows by about sqrt(3) per step): the cloth diverges some 30 steps after its
+// flat start, so its batches stop well before that.
+int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 1 : 8; }
 
 void bm_step(benchmark::State& state, drape::Method method, int n, int threads) {
   std::optional<drape::ThreadPool> pool;  // declared before the simulation, which uses it
@@ -50,6 +52,7 @@ void bm_step(benchmark::State& state, drape::Method method, int n, int threads) 
   sim.set_stepping(stepping);
   stepping.method = method;
   stepping.dt = 0.5 * sim.stability(id).stable_dt;
+  stepping.auto_dt = false;  // a fixed step: no re-estimates as the cloth stretches
   stepping.tolerance = kDopriTolerance;
   sim.set_stepping(stepping);
   const double dt = stepping.dt;
@@ -77,7 +80,7 @@ void bm_step(benchmark::State& state, drape::Method method, int n, int threads) 
       state.ResumeTiming();
     }
     const std::uint64_t before = sim.counters().steps;
-    sim.advance(dt);
+    sim.advance(kStepsPerFrame * dt);
     steps += sim.counters().steps - before;
     ++batch_iterations;
   }

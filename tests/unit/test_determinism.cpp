@@ -69,10 +69,10 @@ struct Golden {
   std::uint64_t hash;
 };
 const Golden kGolden[] = {
-    {Method::rk4, 0xee5104dcd0165026ull},
-    {Method::velocity_verlet, 0xff512251cd980e81ull},
-    {Method::symplectic_euler, 0xb511e7733c4b632aull},
-    {Method::dopri5, 0x3be48e4b39ceaaf1ull},
+    {Method::rk4, 0x300309bdbfbbd710ull},
+    {Method::velocity_verlet, 0x3e26d81b2a4362ccull},
+    {Method::symplectic_euler, 0x97001af5b30630f3ull},
+    {Method::dopri5, 0x1dff452683b1ee55ull},
 };
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {

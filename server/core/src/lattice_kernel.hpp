@@ -196,8 +196,9 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
     // The output row is never one of the input rows: no dependence between iterations.
 #pragma GCC ivdep
     for (int i = 0; i < nx; ++i) {
-      double f = (out[0][i] + out[1][i] + out[2][i] + out[3][i] + out[4][i] + out[5][i]) -
-                 (in[0][i] + in[1][i] + in[2][i] + in[3][i] + in[4][i] + in[5][i]);
+      // Summed as a tree (short dependency chains): by family type, then out minus in.
+      double f = ((out[0][i] + out[1][i]) + (out[2][i] + out[3][i]) + (out[4][i] + out[5][i])) -
+                 ((in[0][i] + in[1][i]) + (in[2][i] + in[3][i]) + (in[4][i] + in[5][i]));
       if constexpr (kAero) {
         // p00 of quad i (A, B), p10 of quad i-1 (A); p11 of quad i-1 below (A, B), p01 of quad i below (B).
         f += (aa[i] + ab[i] + aa[i - 1]) + (pa[i - 1] + pb[i - 1] + pb[i]);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "drape/core/cloth.hpp"
 #include "drape/core/obstacle.hpp"
@@ -48,13 +49,20 @@ inline double energy_scale(const ClothModel& m, const Field3& x, const Field3& v
 inline double max_structural_strain(const ClothModel& m, const Field3& x) {
   double worst = 0.0;
   bool finite = true;
+  const double* px = x.col(0).data();
+  const double* py = x.col(1).data();
+  const double* pz = x.col(2).data();
   for (const SpringFamily& fam : m.springs) {
     if (fam.type != SpringType::structural) continue;
+    const int offset = fam.dj * m.nx + fam.di;  // index of q minus index of p
+    const double inv_rest = 1.0 / fam.rest_length;
     for (int j = 0; j + fam.dj < m.ny; ++j) {
-      for (int i = 0; i < m.nx - fam.di; ++i) {
-        const double strain = std::abs(spring_length(x, m.index(i, j), m.index(i + fam.di, j + fam.dj)) /
-                                           fam.rest_length - 1.0);
-        finite = finite && std::isfinite(strain);
+      for (int p = j * m.nx; p < j * m.nx + m.nx - fam.di; ++p) {
+        const double dx = px[p + offset] - px[p];
+        const double dy = py[p + offset] - py[p];
+        const double dz = pz[p + offset] - pz[p];
+        const double strain = std::abs(std::sqrt(dx * dx + dy * dy + dz * dz) * inv_rest - 1.0);
+        finite = finite && strain <= std::numeric_limits<double>::max();
         worst = std::max(worst, strain);
       }
     }
