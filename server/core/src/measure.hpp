@@ -39,8 +39,7 @@ inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
 
 // A characteristic energy of the cloth: kinetic + elastic + the work of lifting it by its own
 // size, so that relative energy changes mean something even for a cloth starting at rest.
-inline double energy_scale(const ClothModel& m, const Field3& x, const Field3& v) {
-  const Energy e = energy(m, x, v);
+inline double energy_scale(const ClothModel& m, const Energy& e) {
   const double size = std::hypot(m.cell_u * (m.nx - 1), m.cell_v * (m.ny - 1));
   return e.kinetic + e.elastic + m.mass * m.particle_count() * m.forces.gravity.norm() * size + 1e-300;
 }

@@ -15,7 +15,7 @@ namespace {
 
 // Per-band results of the pass that follows every step.
 struct BandResult {
-  double max_speed2 = 0.0;   // m^2/s^2, NaN-aware: stays NaN once seen
+  double max_speed2 = 0.0;   // m^2/s^2, largest squared speed in the band
   bool finite = true;
   std::uint64_t tests = 0;   // particle-obstacle tests
   std::uint64_t contacts = 0;
@@ -44,7 +44,7 @@ struct ClothData {
   double max_speed = 0.0;       // m/s after the last step
   Aabb sleep_box;               // bounds when it fell asleep
   Field3 good_x, good_v;        // state at the end of the last healthy frame
-  double dopri_h = 0.0;         // s, next dopri5 step to try (0: start from stepping.dt)
+  double dopri_h = 0.0;         // s, next dopri5 step to try (0: start from the step cap)
 };
 
 struct ClothEntry {
@@ -203,13 +203,11 @@ struct Simulation::World {
           });
         }
       }
-      double m2 = 0.0;
       const Eigen::Index begin = static_cast<Eigen::Index>(r0) * nx;
       const Eigen::Index count = static_cast<Eigen::Index>(r1 - r0) * nx;
       const auto speed2 = d.v.middleRows(begin, count).square().rowwise().sum();
-      m2 = speed2.maxCoeff();
+      r.max_speed2 = speed2.maxCoeff();
       r.finite = speed2.allFinite();
-      r.max_speed2 = m2;
     };
     parallel_for(executor, bands, check_rows);
     double max_speed2 = 0.0;
@@ -308,9 +306,8 @@ struct Simulation::World {
     if (!std::isfinite(strain)) return diverge(d, duration, "non-finite position");
     if (strain > limits.max_strain) return diverge(d, duration, format_reason("strain", strain, "", limits.max_strain));
     if (check_energy) {
-      const double after = detail::energy(d.model, d.x, d.v).total();
-      const double scale = detail::energy_scale(d.model, d.x, d.v);
-      const double growth = (after - energy_before) / scale;
+      const Energy after = detail::energy(d.model, d.x, d.v);
+      const double growth = (after.total() - energy_before) / detail::energy_scale(d.model, after);
       if (growth > limits.energy_growth) {
         return diverge(d, duration, format_reason("energy growth", growth * 100.0, " %", limits.energy_growth * 100.0));
       }
@@ -326,11 +323,10 @@ struct Simulation::World {
   bool moving_obstacle_near(const Aabb& box, double duration) const {
     for (const auto& [id, o] : obstacles) {
       if (o.velocity == Vec3::Zero()) continue;
-      Obstacle swept = o;  // conservative: grow the cloth box by the distance moved this frame
-      Aabb grown = box;
+      Aabb grown = box;  // conservative: the cloth's box grown by the distance o moves this frame
       grown.lo.array() -= o.velocity.norm() * duration;
       grown.hi.array() += o.velocity.norm() * duration;
-      if (may_touch(swept, grown)) return true;
+      if (may_touch(o, grown)) return true;
     }
     return false;
   }
