@@ -109,3 +109,47 @@ TEST(Statics, GrabDragsTheParticleToItsTarget) {
 
 }  // namespace
 }  // namespace drape
+
+namespace drape {
+namespace {
+
+TEST(Statics, AHangingChainSettlesStraightDown) {
+  // A 1 x 20 column is a chain of structural and flex springs; hung from its top it comes to
+  // rest hanging straight down, every particle exactly below the nail.
+  for (Method method : {Method::rk4, Method::dopri5, Method::velocity_verlet}) {
+    Simulation sim;
+    ClothSpec chain = scenes::hanging_cloth(2);
+    chain.nx = 1;
+    chain.ny = 20;
+    chain.width = 0.1;
+    chain.origin = {0.0, 0.0, 0.0};
+    chain.pins = PinPreset::nail;
+    chain.forces.damping = 0.02;
+    const ClothId id = sim.add_cloth(chain);
+    Stepping stepping;
+    stepping.method = method;
+    stepping.tolerance = 1e-5;
+    sim.set_stepping(stepping);
+    test::run_frames(sim, 240, 1.0 / 60.0);
+    ASSERT_FALSE(sim.health(id).diverged) << method_name(method) << ": " << sim.health(id).reason;
+    EXPECT_LT(sim.positions(id).col(0).abs().maxCoeff(), 1e-9) << method_name(method);
+    EXPECT_LT(sim.positions(id).col(2).abs().maxCoeff(), 1e-9) << method_name(method);
+    EXPECT_LT(sim.velocities(id).abs().maxCoeff(), 1e-3) << method_name(method);
+    EXPECT_GT(sim.max_strain(id), 0.0);  // stretched by its own weight
+  }
+}
+
+TEST(Statics, AFullyPinnedClothIsNeverIntegrated) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(scenes::hanging_cloth(6));
+  sim.set_sleep(SleepSettings{false});
+  for (int p = 0; p < 36; ++p) sim.pin_at_rest(id, p);
+  const Field3 start = sim.positions(id);
+  test::run_frames(sim, 10, 1.0 / 60.0);
+  EXPECT_EQ(sim.counters().integrated_particles, 0u);
+  EXPECT_GT(sim.counters().steps, 0u);
+  EXPECT_TRUE((sim.positions(id) == start).all());
+}
+
+}  // namespace
+}  // namespace drape
