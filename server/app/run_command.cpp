@@ -32,6 +32,7 @@ void add_run_command(CLI::App& app, RunOptions& options) {
 }
 
 int run_simulation(const RunOptions& options) {
+  std::unique_ptr<ThreadPool> pool;  // outlives the simulation that uses it
   Simulation sim;
   ClothSpec spec = scenes::hanging_cloth(options.size);
   spec.material = *material_preset(options.material);
@@ -42,7 +43,6 @@ int run_simulation(const RunOptions& options) {
   stepping.auto_dt = !options.fixed_dt;
   sim.set_stepping(stepping);
   sim.set_sleep(SleepSettings{false});  // measure the stepping itself
-  std::unique_ptr<ThreadPool> pool;
   if (options.threads > 1) {
     pool = std::make_unique<ThreadPool>(options.threads);
     sim.set_executor(pool.get(), 0);

@@ -25,6 +25,7 @@ class ThreadPool final : public Executor {
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int concurrency() const override { return static_cast<int>(m_workers.size()) + 1; }
+  // Not reentrant: one thread at a time may call run() (the simulation thread).
   void run(int tasks, void* context, void (*task)(void*, int)) override;
 
  private:

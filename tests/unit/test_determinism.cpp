@@ -69,10 +69,10 @@ struct Golden {
   std::uint64_t hash;
 };
 const Golden kGolden[] = {
-    {Method::rk4, 0x300309bdbfbbd710ull},
-    {Method::velocity_verlet, 0x3e26d81b2a4362ccull},
-    {Method::symplectic_euler, 0x97001af5b30630f3ull},
-    {Method::dopri5, 0x1dff452683b1ee55ull},
+    {Method::rk4, 0xea815081ff2f4045ull},
+    {Method::velocity_verlet, 0xcb00e468ef5c1f1eull},
+    {Method::symplectic_euler, 0x72d92ac96640b317ull},
+    {Method::dopri5, 0x7051399279535ba3ull},
 };
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {
@@ -84,6 +84,34 @@ TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {
     EXPECT_EQ(serial, run_scene(golden.method, &pool)) << method_name(golden.method) << ": two threads";
     EXPECT_EQ(serial, run_scene(golden.method, &three)) << method_name(golden.method) << ": three bands";
     EXPECT_EQ(serial, golden.hash) << method_name(golden.method) << ": golden hash 0x" << std::hex << serial;
+  }
+}
+
+TEST(Determinism, ChangingThreadsOrRestoringMidRunChangesNothing) {
+  for (Method method : {Method::rk4, Method::velocity_verlet, Method::dopri5}) {
+    ThreadPool pool(2);
+    const auto run = [&](bool switch_threads, bool round_trip) {
+      Simulation sim;
+      sim.set_sleep(SleepSettings{false});
+      ClothSpec spec = scenes::hanging_cloth(16);
+      spec.material = *material_preset("knit");
+      spec.forces.wind = {WindModel::aerodynamic, {0.0, 0.0, 3.0}, 0.5};
+      sim.add_cloth(spec);
+      Stepping stepping;
+      stepping.method = method;
+      stepping.tolerance = 1e-5;
+      sim.set_stepping(stepping);
+      for (int frame = 0; frame < 20; ++frame) {
+        if (switch_threads && frame == 7) sim.set_executor(&pool, 0);
+        if (switch_threads && frame == 13) sim.set_executor(nullptr);
+        if (round_trip && frame == 10) sim.restore(*sim.snapshot());
+        sim.advance(1.0 / 60.0);
+      }
+      return test::state_hash(sim);
+    };
+    const std::uint64_t plain = run(false, false);
+    EXPECT_EQ(run(true, false), plain) << method_name(method) << ": threads switched mid-run";
+    EXPECT_EQ(run(false, true), plain) << method_name(method) << ": snapshot restored mid-run";
   }
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "drape/core/accelerations.hpp"
 #include "drape/core/scenes.hpp"
 #include "test_support.hpp"
@@ -13,6 +15,7 @@ Stepping fixed(Method method, double dt) {
   Stepping s;
   s.method = method;
   s.dt = dt;
+  s.auto_dt = false;
   return s;
 }
 
@@ -76,7 +79,10 @@ TEST(Statics, PinnedParticlesNeverMove) {
       EXPECT_TRUE((sim.positions(id).row(pin.particle) == start.row(pin.particle)).all()) << method_name(method);
       EXPECT_TRUE((sim.velocities(id).row(pin.particle) == 0.0).all()) << method_name(method);
     }
-    EXPECT_FALSE(sim.health(id).diverged) << method_name(method);
+    // Explicit Euler is unstable at this step and diverges; its pins stayed put all the same.
+    if (method != Method::explicit_euler) {
+      EXPECT_FALSE(sim.health(id).diverged) << method_name(method);
+    }
   }
 }
 
@@ -114,8 +120,8 @@ namespace drape {
 namespace {
 
 TEST(Statics, AHangingChainSettlesStraightDown) {
-  // A 1 x 20 column is a chain of structural and flex springs; hung from its top it comes to
-  // rest hanging straight down, every particle exactly below the nail.
+  // A 1 x 20 column is a chain of structural and flex springs. Hung from its top, 0.3 rad off the
+  // vertical, it swings and comes to rest straight down, every particle below the nail.
   for (Method method : {Method::rk4, Method::dopri5, Method::velocity_verlet}) {
     Simulation sim;
     ClothSpec chain = scenes::hanging_cloth(2);
@@ -123,6 +129,7 @@ TEST(Statics, AHangingChainSettlesStraightDown) {
     chain.ny = 20;
     chain.width = 0.1;
     chain.origin = {0.0, 0.0, 0.0};
+    chain.v_axis = {std::sin(0.3), std::cos(0.3), 0.0};  // the top, particle 19, sits at the origin's far end
     chain.pins = PinPreset::nail;
     chain.forces.damping = 0.02;
     const ClothId id = sim.add_cloth(chain);
@@ -130,10 +137,12 @@ TEST(Statics, AHangingChainSettlesStraightDown) {
     stepping.method = method;
     stepping.tolerance = 1e-5;
     sim.set_stepping(stepping);
-    test::run_frames(sim, 240, 1.0 / 60.0);
+    const Vec3 nail = sim.positions(id).row(19).transpose();
+    test::run_frames(sim, 8 * 60, 1.0 / 60.0);
     ASSERT_FALSE(sim.health(id).diverged) << method_name(method) << ": " << sim.health(id).reason;
-    EXPECT_LT(sim.positions(id).col(0).abs().maxCoeff(), 1e-9) << method_name(method);
-    EXPECT_LT(sim.positions(id).col(2).abs().maxCoeff(), 1e-9) << method_name(method);
+    EXPECT_LT((sim.positions(id).col(0) - nail.x()).abs().maxCoeff(), 1e-4) << method_name(method);
+    EXPECT_LT(sim.positions(id).col(2).abs().maxCoeff(), 1e-12) << method_name(method);
+    EXPECT_LT(sim.positions(id)(0, 1), nail.y() - 0.95) << method_name(method);  // hangs its length below
     EXPECT_LT(sim.velocities(id).abs().maxCoeff(), 1e-3) << method_name(method);
     EXPECT_GT(sim.max_strain(id), 0.0);  // stretched by its own weight
   }

@@ -50,6 +50,7 @@ TEST(Wind, AerodynamicWindActsOnlyAlongTheNormal) {
   const ClothId id = sim.add_cloth(spec);
   const Field3 start = sim.positions(id);
   test::run_frames(sim, 10, 1.0 / 60.0);
+  EXPECT_EQ(sim.counters().wind_evaluations, sim.counters().force_evaluations);  // the pass ran
   EXPECT_LT((sim.positions(id) - start).abs().maxCoeff(), 1e-12);
 }
 

@@ -33,7 +33,7 @@ inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
     const double stretch = spring_length(x, p, q) - fam.rest_length;
     e.elastic += 0.5 * fam.stiffness * stretch * stretch;
   });
-  e.gravity = -m.mass * (x.matrix() * m.forces.gravity).sum();
+  for (int c = 0; c < 3; ++c) e.gravity -= m.mass * m.forces.gravity[c] * x.col(c).sum();
   return e;
 }
 

@@ -41,7 +41,10 @@ void perturb(Simulation& sim, ClothId id, double amplitude) {
   for (int j = 0; j < m.ny; ++j) {
     for (int i = 0; i < m.nx; ++i) {
       if (pinned[m.index(i, j)]) continue;
-      const double bump = amplitude * std::sin(kPi * i / (m.nx - 1)) * std::sin(kPi * j / (m.ny - 1));
+      // A chain (one row or column) gets the bump's middle value along its missing direction.
+      const double u = m.nx > 1 ? static_cast<double>(i) / (m.nx - 1) : 0.5;
+      const double v = m.ny > 1 ? static_cast<double>(j) / (m.ny - 1) : 0.5;
+      const double bump = amplitude * std::sin(kPi * u) * std::sin(kPi * v);
       x.row(m.index(i, j)) += (bump * normal).transpose().array();
     }
   }

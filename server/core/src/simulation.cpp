@@ -44,6 +44,7 @@ struct ClothData {
   double max_speed = 0.0;       // m/s after the last step
   Aabb sleep_box;               // bounds when it fell asleep
   Field3 good_x, good_v;        // state at the end of the last healthy frame
+  std::vector<Pin> good_pins;   // and its pins
   double dopri_h = 0.0;         // s, next dopri5 step to try (0: start from the step cap)
 };
 
@@ -56,6 +57,7 @@ struct ClothEntry {
 
 struct Simulation::Snapshot {
   std::map<ClothId, ClothData> cloths;
+  std::map<ClothId, Field3> verlet_accel;  // velocity Verlet's carried accelerations, where valid
   std::map<ObstacleId, Obstacle> obstacles;
   ClothId next_cloth = 0;
   ObstacleId next_obstacle = 0;
@@ -93,24 +95,32 @@ struct Simulation::World {
     return std::max(1, std::min(executor->concurrency(), m.ny / 4));
   }
 
-  // Rebuilds everything derived from a cloth's model, pins and method; wakes it.
-  void refresh(ClothEntry& e) {
+  // Sizes a cloth's buffers for its lattice, the method and the thread count, keeping its state,
+  // its estimate and its cached accelerations.
+  void reallocate(ClothEntry& e) {
     ClothData& d = e.data;
     const int bands = bands_for(d.model);
     e.ws.allocate(d.model.nx, d.model.ny, bands, stepping.method);
     e.bands.assign(bands, BandResult{});
     e.spans.build(d.model.nx, d.model.ny, d.pins);
+  }
+
+  // After a change of model, state, pins or method: buffers, a new stable-step estimate, a fresh
+  // dopri5 controller, no cached accelerations; wakes the cloth.
+  void rebuild(ClothEntry& e) {
+    ClothData& d = e.data;
+    reallocate(e);
     d.stability_strain = detail::max_structural_strain(d.model, d.x);
     if (!std::isfinite(d.stability_strain)) d.stability_strain = 0.0;
     d.stability = estimate_stability(d.model, stepping.method, d.stability_strain);
     d.dopri_h = 0.0;
+    e.ws.invalidate();
     wake(e);
   }
 
   static void wake(ClothEntry& e) {
     e.data.asleep = false;
     e.data.calm_time = 0.0;
-    e.ws.invalidate();
   }
 
   void wake_all() {
@@ -133,10 +143,19 @@ struct Simulation::World {
     return {e.data.model, e.data.pins, e.spans, executor, static_cast<int>(e.bands.size()), counters};
   }
 
-  // Grabbed pins chase their targets: velocity = (target - position) / time constant.
-  static void steer_grabs(ClothData& d) {
+  // Grabbed pins chase their targets: velocity = (target - position) / max(time constant, h),
+  // at most kMaxGrabSpeed. The particle's velocity follows; the cached accelerations, which saw
+  // the old one in its neighbours' damping, are dropped.
+  static void steer_grabs(ClothEntry& e, double h) {
+    ClothData& d = e.data;
     for (Pin& pin : d.pins) {
-      if (pin.grabbed) pin.velocity = (pin.target - pin.position) / kGrabTimeConstant;
+      if (!pin.grabbed) continue;
+      Vec3 velocity = (pin.target - pin.position) / std::max(kGrabTimeConstant, h);
+      const double speed = velocity.norm();
+      if (speed > kMaxGrabSpeed) velocity *= kMaxGrabSpeed / speed;
+      if (velocity != pin.velocity) e.ws.invalidate();
+      pin.velocity = velocity;
+      d.v.row(pin.particle) = velocity.transpose().array();
     }
   }
   static void move_pins(ClothData& d, double h) {
@@ -250,53 +269,72 @@ struct Simulation::World {
     return obstacles.empty();
   }
 
-  // Advances one cloth through a frame; returns its step count.
-  int advance_cloth(ClothEntry& e, double duration) {
+  struct ClothFrame {
+    int steps = 0;
+    double last_dt = 0.0;  // s
+    bool capped = false;   // more than max_substeps steps were needed
+  };
+
+  // Advances one cloth through a frame.
+  ClothFrame advance_cloth(ClothEntry& e, double duration) {
     ClothData& d = e.data;
     const bool check_energy = conserves_energy(d);
     const double energy_before = check_energy ? detail::energy(d.model, d.x, d.v).total() : 0.0;
     detail::StepContext ctx = context(e);
-    int steps = 0;
+    ClothFrame out;
     bool healthy = true;
     if (stepping.method == Method::dopri5) {
       double t = 0.0;
       const double cap = step_cap(d);
       double h = d.dopri_h > 0.0 ? std::min(d.dopri_h, cap) : cap;
-      while (t < duration && healthy && steps < stepping.max_substeps) {
+      while (t < duration && healthy) {
+        if (out.steps == stepping.max_substeps) {
+          out.capped = true;
+          healthy = diverge(d, t, "dopri5 needed more than max_substeps steps in one frame");
+          break;
+        }
         const double step = std::min(h, duration - t);
-        steer_grabs(d);
+        steer_grabs(e, step);
         double h_next = step;
-        if (detail::step_dopri5(ctx, e.ws, d.x, d.v, step, stepping.tolerance, h_next)) {
-          t += step;
-          move_pins(d, step);
-          healthy = after_step(e, step, t);
-          ++steps;
-          // Keep the controller's proposal unless the step was cut short by the frame's end.
-          h = std::min(cap, step < h ? std::max(h_next, h) : h_next);
-        } else {
-          h = h_next;
-          if (!(h > 1e-14)) healthy = diverge(d, t, "dopri5 step size underflow");
+        switch (detail::step_dopri5(ctx, e.ws, d.x, d.v, step, stepping.tolerance, h_next)) {
+          case detail::TrialStep::accepted:
+            t += step;
+            move_pins(d, step);
+            healthy = after_step(e, step, t);
+            ++out.steps;
+            out.last_dt = step;
+            // Keep the controller's proposal unless the step was cut short by the frame's end.
+            h = std::min(cap, step < h ? std::max(h_next, h) : h_next);
+            break;
+          case detail::TrialStep::rejected:
+            h = h_next;
+            if (!(h > 1e-14)) healthy = diverge(d, t, "dopri5 step size underflow");
+            break;
+          case detail::TrialStep::non_finite: healthy = diverge(d, t, "non-finite state"); break;
         }
       }
       d.dopri_h = h;
     } else {
       const int n = substeps(d, duration);
+      out.capped = stepping.substeps == 0 && duration / n > step_cap(d) * (1.0 + 1e-12);
       const double h = duration / n;
       for (int k = 0; k < n && healthy; ++k) {
-        steer_grabs(d);
+        steer_grabs(e, h);
         detail::step_fixed(stepping.method, ctx, e.ws, d.x, d.v, h);
         move_pins(d, h);
         healthy = after_step(e, h, (k + 1) * h);
-        ++steps;
+        ++out.steps;
       }
+      out.last_dt = h;
     }
     if (healthy) healthy = check_frame(d, duration, check_energy, energy_before);
     if (healthy) {
       d.good_x = d.x;
       d.good_v = d.v;
+      d.good_pins = d.pins;
       update_sleep(e, duration);
     }
-    return steps;
+    return out;
   }
 
   // Checks done once per frame: strain (also catching non-finite positions) and, for an
@@ -368,7 +406,8 @@ void Simulation::reset_cloth(ClothId id, const ClothSpec& unresolved) {
   for (int p : pin_preset_particles(spec.pins, spec.nx, spec.ny)) d.pins.push_back({p, d.x.row(p).transpose()});
   d.good_x = d.x;
   d.good_v = d.v;
-  m_world->refresh(e);
+  d.good_pins = d.pins;
+  m_world->rebuild(e);
 }
 
 void Simulation::remove_cloth(ClothId id) { m_world->cloths.erase(id); }
@@ -392,22 +431,25 @@ void Simulation::set_state(ClothId id, const Field3& positions, const Field3& ve
   e.data.v = velocities;
   e.data.health.diverged = false;  // a new state is a fresh start
   e.data.health.reason.clear();
-  for (Pin& pin : e.data.pins) pin.position = positions.row(pin.particle).transpose();
-  m_world->refresh(e);
+  for (Pin& pin : e.data.pins) {  // pins stay on their prescribed motion, from where they are put
+    pin.position = positions.row(pin.particle).transpose();
+    e.data.v.row(pin.particle) = pin.velocity.transpose().array();
+  }
+  m_world->rebuild(e);
 }
 
 void Simulation::set_material(ClothId id, const Material& material) {
   ClothEntry& e = m_world->cloth(id);
   e.data.spec.material = material;
   apply_material(e.data.model, material);
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::set_forces(ClothId id, const ExternalForces& forces) {
   ClothEntry& e = m_world->cloth(id);
   e.data.spec.forces = forces;
   e.data.model.forces = forces;
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::set_particle_mass(ClothId id, double mass) {
@@ -415,7 +457,7 @@ void Simulation::set_particle_mass(ClothId id, double mass) {
   e.data.spec.particle_mass = mass;
   e.data.spec.areal_density = 0.0;
   e.data.model.mass = mass;
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 namespace {
@@ -433,7 +475,7 @@ void Simulation::pin(ClothId id, int particle, const Vec3& position, const Vec3&
   *it = Pin{particle, position, velocity};
   e.data.x.row(particle) = position.transpose().array();
   e.data.v.row(particle) = velocity.transpose().array();
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::pin_at_rest(ClothId id, int particle) {
@@ -448,32 +490,37 @@ void Simulation::set_pin_preset(ClothId id, PinPreset preset) {
     e.data.pins.push_back({p, e.data.x.row(p).transpose()});
     e.data.v.row(p).setZero();
   }
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::unpin(ClothId id, int particle) {
   ClothEntry& e = m_world->cloth(id);
   auto it = find_pin(e.data.pins, particle);
   if (it != e.data.pins.end() && it->particle == particle) e.data.pins.erase(it);
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::unpin_all(ClothId id) {
   ClothEntry& e = m_world->cloth(id);
   e.data.pins.clear();
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::grab(ClothId id, int particle, const Vec3& target) {
   ClothEntry& e = m_world->cloth(id);
   assert(particle >= 0 && particle < e.data.model.particle_count());
   auto it = find_pin(e.data.pins, particle);
+  if (it != e.data.pins.end() && it->particle == particle && it->grabbed) {
+    it->target = target;  // a drag in progress: only the target moves
+    World::wake(e);
+    return;
+  }
   if (it == e.data.pins.end() || it->particle != particle) {
     it = e.data.pins.insert(it, Pin{particle, e.data.x.row(particle).transpose()});
   }
   it->grabbed = true;
   it->target = target;
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::release(ClothId id, int particle) {
@@ -483,7 +530,7 @@ void Simulation::release(ClothId id, int particle) {
   // The particle leaves with the velocity it was dragged at.
   e.data.v.row(particle) = it->velocity.transpose().array();
   e.data.pins.erase(it);
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 const std::vector<Pin>& Simulation::pins(ClothId id) const { return m_world->cloth(id).data.pins; }
@@ -520,7 +567,7 @@ std::vector<ObstacleId> Simulation::obstacle_ids() const {
 void Simulation::set_stepping(const Stepping& stepping) {
   assert(validate(stepping).empty());
   m_world->stepping = stepping;
-  for (auto& [id, e] : m_world->cloths) m_world->refresh(e);
+  for (auto& [id, e] : m_world->cloths) m_world->rebuild(e);
 }
 
 const Stepping& Simulation::stepping() const { return m_world->stepping; }
@@ -538,9 +585,10 @@ FrameReport Simulation::advance(double duration) {
       }
       World::wake(e);
     }
-    const int steps = w.advance_cloth(e, duration);
-    report.substeps = std::max(report.substeps, steps);
-    if (steps > 0) report.dt = w.stepping.method == Method::dopri5 ? d.dopri_h : duration / steps;
+    const World::ClothFrame frame = w.advance_cloth(e, duration);
+    report.substeps = std::max(report.substeps, frame.steps);
+    if (frame.steps > 0) report.dt = frame.last_dt;
+    report.substeps_capped = report.substeps_capped || frame.capped;
     if (d.health.diverged) report.diverged.push_back(id);
   }
   for (auto& [id, o] : w.obstacles) o.center += duration * o.velocity;
@@ -560,9 +608,10 @@ void Simulation::restore_last_good(ClothId id) {
   ClothEntry& e = m_world->cloth(id);
   e.data.x = e.data.good_x;
   e.data.v = e.data.good_v;
+  e.data.pins = e.data.good_pins;
   e.data.health.diverged = false;
   e.data.health.reason.clear();
-  m_world->refresh(e);
+  m_world->rebuild(e);
 }
 
 void Simulation::set_health_limits(const HealthLimits& limits) { m_world->limits = limits; }
@@ -593,12 +642,15 @@ void Simulation::reset_counters() { m_world->counters = WorkCounters{}; }
 void Simulation::set_executor(Executor* executor, int min_parallel_particles) {
   m_world->executor = executor;
   m_world->min_parallel_particles = min_parallel_particles;
-  for (auto& [id, e] : m_world->cloths) m_world->refresh(e);
+  for (auto& [id, e] : m_world->cloths) m_world->reallocate(e);  // results do not depend on it
 }
 
 std::shared_ptr<const Simulation::Snapshot> Simulation::snapshot() const {
   auto s = std::make_shared<Snapshot>();
-  for (const auto& [id, e] : m_world->cloths) s->cloths[id] = e.data;
+  for (const auto& [id, e] : m_world->cloths) {
+    s->cloths[id] = e.data;
+    if (e.ws.accel_valid) s->verlet_accel[id] = e.ws.accel;
+  }
   s->obstacles = m_world->obstacles;
   s->next_cloth = m_world->next_cloth;
   s->next_obstacle = m_world->next_obstacle;
@@ -614,10 +666,12 @@ void Simulation::restore(const Snapshot& s) {
   for (const auto& [id, data] : s.cloths) {
     ClothEntry& e = w.cloths[id];
     e.data = data;
-    w.refresh(e);  // rebuilds the buffers; the fields below are the snapshot's own again
-    e.data.asleep = data.asleep;
-    e.data.calm_time = data.calm_time;
-    e.data.dopri_h = data.dopri_h;
+    w.reallocate(e);
+    e.ws.invalidate();  // dopri5's first stage is recomputed, to the same bits, from (x, v)
+    if (auto it = s.verlet_accel.find(id); it != s.verlet_accel.end()) {
+      e.ws.accel = it->second;
+      e.ws.accel_valid = true;
+    }
   }
   w.obstacles = s.obstacles;
   w.active.reserve(w.obstacles.size());

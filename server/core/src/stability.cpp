@@ -89,12 +89,14 @@ double amplification(Method method, double omega, double gamma, double h) {
 
 StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain) {
   const double tension = std::max(0.0, strain) / (1.0 + std::max(0.0, strain));  // 1 - L0 / L
-  // Damping common to every mode: global damping, viscous wind, and the aerodynamic wind's
-  // normal damping c_a * (area per particle).
+  // Damping common to every mode: global damping and viscous wind. The aerodynamic wind damps
+  // motion along the normal only, by at most c_a * (area per particle): it is credited to the
+  // out-of-plane mode alone (where it is an upper bound; less damping never helps explicit Euler).
   double uniform_gamma = model.forces.damping;
   if (detail::has_viscous_wind(model)) uniform_gamma += model.forces.wind.coefficient;
-  if (detail::has_aero(model)) uniform_gamma += model.forces.wind.coefficient * model.cell_u * model.cell_v;
   uniform_gamma /= model.mass;
+  const double normal_gamma =
+      detail::has_aero(model) ? model.forces.wind.coefficient * model.cell_u * model.cell_v / model.mass : 0.0;
 
   StabilityEstimate out;
   double best_lambda = -1.0;
@@ -131,16 +133,23 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
       Mode modes[3];
       int count = 0;
       for (double lambda : {mean + radius, mean - radius}) {
+        // Of the two expressions of the eigenvector, (kxy, lambda - kxx) and
+        // (lambda - kyy, kxy), the longer one is the accurate one.
         double ex = kxy, ey = lambda - kxx;
-        if (std::abs(ex) + std::abs(ey) < 1e-300 * (1.0 + std::abs(lambda))) {
-          ex = std::abs(lambda - kxx) <= std::abs(lambda - kyy) ? 1.0 : 0.0;
-          ey = 1.0 - ex;
+        const double fx = lambda - kyy, fy = kxy;
+        if (fx * fx + fy * fy > ex * ex + ey * ey) {
+          ex = fx;
+          ey = fy;
+        }
+        if (ex * ex + ey * ey == 0.0) {  // isotropic block: any direction, take the axes
+          ex = 1.0;
+          ey = 0.0;
         }
         const double norm2 = ex * ex + ey * ey;
         const double damping = (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
         modes[count++] = {std::max(0.0, lambda), damping / model.mass + uniform_gamma};
       }
-      modes[count++] = {kzz, uniform_gamma};
+      modes[count++] = {kzz, uniform_gamma + normal_gamma};
       for (const Mode& mode : modes) {
         const double omega = std::sqrt(mode.lambda / model.mass);
         if (mode.lambda > best_lambda) {

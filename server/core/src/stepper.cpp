@@ -50,7 +50,8 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
   rk4.assign(method == Method::rk4 ? bands : 0, Rk4Band{});
   for (Rk4Band& b : rk4) b.resize(nx);
   row_sums.assign(ny, 0.0);
-  invalidate();
+  if (!verlet) accel_valid = false;
+  if (!dopri5) fsal_valid = false;
 }
 
 namespace {
@@ -316,7 +317,8 @@ void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x,
   }
 }
 
-bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, double tol, double& h_next) {
+TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, double tol,
+                      double& h_next) {
   const int nx = ctx.model.nx;
   const int ny = ctx.model.ny;
   // Stage s runs on X_s = x + h sum_m a_sm V_m, V_s = v + h sum_m a_sm A_m, with V_0 = v, and
@@ -391,20 +393,24 @@ bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
   for (double r : ws.row_sums) total += r;
   const double components = std::max(1.0, 6.0 * static_cast<double>(ctx.spans.free_count()));
   const double error = std::sqrt(total / components);
+  if (!std::isfinite(error)) {
+    h_next = h;
+    return TrialStep::non_finite;
+  }
   // Standard controller: h_next = h * clamp(0.9 error^(-1/5), 0.2, 5).
   const double factor = error > 0.0 ? 0.9 * std::pow(error, -0.2) : 5.0;
   h_next = h * std::clamp(factor, 0.2, 5.0);
   if (!(error <= 1.0)) {
     ++ctx.counters.rejected_steps;
     ws.fsal_valid = true;  // stage_a[0] still belongs to (x, v)
-    return false;
+    return TrialStep::rejected;
   }
   ws.x_out.swap(ws.xs);
   ws.v_out.swap(ws.stage_v[6]);
   ws.stage_a[0].swap(ws.stage_a[6]);
   finish_step(ctx, ws, x, v, h);
   ws.fsal_valid = true;
-  return true;
+  return TrialStep::accepted;
 }
 
 }  // namespace drape::detail

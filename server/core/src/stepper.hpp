@@ -69,6 +69,8 @@ struct Workspace {
   std::vector<Rk4Band> rk4;            // one per band, rk4 only
   std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order
 
+  // Sizes every buffer for the lattice, band count and method. Buffers that keep their size keep
+  // their contents, so the cached accelerations survive a change of band count.
   void allocate(int nx, int ny, int bands, Method method);
   void invalidate() { accel_valid = fsal_valid = false; }
 };
@@ -86,8 +88,11 @@ struct StepContext {
 // ws.x_out / ws.v_out (the buffers are swapped, not copied).
 void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h);
 
-// Tries one Dormand-Prince 5(4) step of size h with mixed error tolerance tol. On acceptance
-// advances (x, v) as step_fixed does and returns true; either way h_next is the next step to try.
-bool step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, double tol, double& h_next);
+// Tries one Dormand-Prince 5(4) step of size h with mixed error tolerance tol. When accepted it
+// advances (x, v) as step_fixed does; h_next is the next step to try. A non-finite error
+// estimate (a non-finite state) is reported as such, leaving (x, v) unchanged.
+enum class TrialStep { accepted, rejected, non_finite };
+TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h, double tol,
+                      double& h_next);
 
 }  // namespace drape::detail

@@ -33,7 +33,8 @@ struct Stepping {
   int substeps = 0;         // if > 0: exactly this many steps per frame
   double safety = 0.8;      // in (0, 1]
   double tolerance = 1e-6;  // dopri5: mixed absolute/relative error per step (m and m/s)
-  int max_substeps = 100000;  // cap on steps per frame; a frame that needs more is cut short
+  int max_substeps = 100000;  // cap on steps per frame: fixed-step methods then take larger
+                              // steps (FrameReport::substeps_capped), dopri5 reports divergence
 };
 
 // Empty if valid, otherwise a readable reason.

@@ -13,7 +13,7 @@ enum class ObstacleShape { sphere, box, plane };
 std::string_view obstacle_shape_name(ObstacleShape shape);
 std::optional<ObstacleShape> parse_obstacle_shape(std::string_view name);
 
-// Contact response of one obstacle (see collide.hpp for the equations).
+// Contact response of one obstacle (see src/contact.hpp and the README for the equations).
 struct ContactParams {
   double static_friction = 0.5;   // mu_s >= 0: a particle sticks while |v_t| <= mu_s * |dv_n|
   double kinetic_friction = 0.4;  // mu_k, 0 <= mu_k <= mu_s: sliding deceleration mu_k * |dv_n| / dt

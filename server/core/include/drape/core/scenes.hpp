@@ -17,7 +17,8 @@ ClothSpec hanging_cloth(int n = 32);
 ClothSpec swinging_cloth(int n = 32, double stiffness = 1e3, double mass = 1e-3, double damping_ratio = 0.01);
 
 // Lifts every free particle by a smooth out-of-plane bump of the given amplitude (m),
-// amplitude * sin(pi i / (nx-1)) * sin(pi j / (ny-1)) along the cloth normal, which breaks the
+// amplitude * sin(pi i / (nx-1)) * sin(pi j / (ny-1)) along the cloth normal (a chain takes 1/2
+// for its missing direction), which breaks the
 // symmetry of a flat start. Pinned particles stay.
 void perturb(Simulation& sim, ClothId id, double amplitude);
 

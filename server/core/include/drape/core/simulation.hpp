@@ -26,8 +26,8 @@ using ObstacleId = int;
 // A particle whose motion is prescribed: it is at `position` at the simulation's current time
 // and moves with constant `velocity`. Inside a step, every integrator stage at time t + tau
 // sees it at position + velocity * tau with velocity `velocity`; it is never integrated.
-// A grab is a pin that chases `target`: at each step its velocity is reset to
-// (target - position) / grab_time_constant.
+// A grab is a pin that chases `target`: at each step of size h its velocity is reset to
+// (target - position) / max(kGrabTimeConstant, h), at most kMaxGrabSpeed.
 struct Pin {
   int particle = 0;
   Vec3 position = Vec3::Zero();  // m
@@ -36,6 +36,7 @@ struct Pin {
   Vec3 target = Vec3::Zero();    // m, for a grab
 };
 constexpr double kGrabTimeConstant = 0.05;  // s
+constexpr double kMaxGrabSpeed = 100.0;     // m/s
 
 // Divergence detection (checked after every step) and its limits.
 struct HealthLimits {
@@ -83,6 +84,7 @@ struct Energy {
 struct FrameReport {
   int substeps = 0;          // steps taken by the busiest cloth
   double dt = 0.0;           // s, last step size used
+  bool substeps_capped = false;   // some cloth needed more than max_substeps steps (see Stepping)
   std::vector<ClothId> diverged;  // cloths found diverged during this frame
 };
 
@@ -140,7 +142,8 @@ class Simulation {
 
   // --- numerical health ---
   const ClothHealth& health(ClothId id) const;
-  // Puts the cloth back to its state at the end of its last healthy frame and clears the flag.
+  // Puts the cloth (positions, velocities, pins) back to the end of its last healthy frame and
+  // clears the flag.
   void restore_last_good(ClothId id);
   void set_health_limits(const HealthLimits& limits);
   const HealthLimits& health_limits() const;
@@ -163,7 +166,7 @@ class Simulation {
   // min_parallel_particles particles. The executor must outlive the simulation or be reset.
   void set_executor(Executor* executor, int min_parallel_particles = 4096);
 
-  // --- snapshots: the whole simulated world, for restore ---
+  // --- snapshots: the whole simulated world, for restore; the run continues bit for bit ---
   struct Snapshot;
   std::shared_ptr<const Snapshot> snapshot() const;
   void restore(const Snapshot& snapshot);
