@@ -77,7 +77,7 @@ TEST(Skips, FarObstaclesAreCulledByBoundingBoxes) {
 }
 
 TEST(Skips, PinnedParticlesAreNotIntegrated) {
-  for (Method method : {Method::rk4, Method::symplectic_euler, Method::velocity_verlet}) {
+  for (Method method : {Method::rk4, Method::symplectic_euler, Method::velocity_verlet, Method::dopri5}) {
     Simulation sim;
     ClothSpec spec = scenes::hanging_cloth(16);
     spec.pins = PinPreset::top_edge;

@@ -50,6 +50,7 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
   rk4.assign(method == Method::rk4 ? bands : 0, Rk4Band{});
   for (Rk4Band& b : rk4) b.resize(nx);
   row_sums.assign(ny, 0.0);
+  row_updates.assign(ny, 0);
   if (!verlet) accel_valid = false;
   if (!dopri5) fsal_valid = false;
 }
@@ -96,7 +97,10 @@ void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
   x.swap(ws.x_out);
   v.swap(ws.v_out);
   ++ctx.counters.steps;
-  ctx.counters.integrated_particles += ctx.spans.free_count();
+  for (long& updated : ws.row_updates) {  // what the update loops really did
+    ctx.counters.integrated_particles += static_cast<std::uint64_t>(updated);
+    updated = 0;
+  }
   ctx.counters.pin_updates += ctx.pins.size();
 }
 
@@ -115,7 +119,7 @@ void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
 // rows its neighbours own, so bands need no synchronisation and every row's arithmetic is the
 // same whatever the banding.
 void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Field3& v, Field3& x_out,
-              Field3& v_out, double h, int r0, int r1) {
+              Field3& v_out, long* ws_updates, double h, int r0, int r1) {
   using R = Rk4Band;
   const ClothModel& m = ctx.model;
   const int nx = m.nx;
@@ -189,6 +193,7 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
               xf[i] = xr[i] + h * vr[i] + x_weight * sum_x[i];
               vf[i] = vr[i] + v_weight * (sum_v[i] + a[i]);
             }
+            if (c == 0) ws_updates[q] += i1 - i0;
           });
           break;
         }
@@ -221,7 +226,7 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
 void step_rk4(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
   auto task = [&](int t) {
     const auto [r0, r1] = band_rows(t, ctx.bands, ctx.model.ny);
-    rk4_band(ctx, ws.rk4[t], x, v, ws.x_out, ws.v_out, h, r0, r1);
+    rk4_band(ctx, ws.rk4[t], x, v, ws.x_out, ws.v_out, ws.row_updates.data(), h, r0, r1);
   };
   parallel_for(ctx.executor, ctx.bands, task);
   ctx.counters.force_evaluations += 4;
@@ -247,6 +252,7 @@ void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, dou
           xf[i] = xr[i] + h * (symplectic ? vf[i] : vr[i]);
         }
       }
+      ws.row_updates[j] += i1 - i0;
     });
   };
   evaluate(ctx, ws, x, v, sink);
@@ -282,6 +288,7 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
       for (int c = 0; c < 3; ++c) {
         for (int i = i0; i < i1; ++i) vo.c[c][o + i] = vh.c[c][o + i] + 0.5 * h * a[c][i];
       }
+      ws.row_updates[j] += i1 - i0;
     });
   };
   evaluate(ctx, ws, ws.x_out, ws.vs, kick);
@@ -321,6 +328,7 @@ TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& 
                       double& h_next) {
   const int nx = ctx.model.nx;
   const int ny = ctx.model.ny;
+  std::fill(ws.row_updates.begin(), ws.row_updates.end(), 0L);  // a rejected try updates nothing
   // Stage s runs on X_s = x + h sum_m a_sm V_m, V_s = v + h sum_m a_sm A_m, with V_0 = v, and
   // stores its accelerations in stage_a[s]; the last stage is the new state (FSAL).
   const auto store_accel = [&](int s) {
@@ -359,6 +367,7 @@ TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& 
           vs[i] = v0[i] + h * vs[i];
         }
       }
+      if (s == kStages - 1) ws.row_updates[begin / nx] += end - begin;  // the new state
     });
     place_pins(ctx, ws.xs, ws.stage_v[s], kC[s] * h);
     auto sink = store_accel(s);

@@ -68,6 +68,7 @@ struct Workspace {
   std::vector<KernelScratch> scratch;  // one per band
   std::vector<Rk4Band> rk4;            // one per band, rk4 only
   std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order
+  std::vector<long> row_updates;       // particles the integrator updated in each row this step
 
   // Sizes every buffer for the lattice, band count and method. Buffers that keep their size keep
   // their contents, so the cached accelerations survive a change of band count.
