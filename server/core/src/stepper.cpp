@@ -113,8 +113,9 @@ void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
 //   v' = v0 + h/6 (a1 + 2 a2 + 2 a3 + a4).
 //
 // The stages are pipelined over lattice rows: stage s finishes row q as soon as stage s-1 has
-// finished rows up to q + 2 (all that the elements of row q reach), so each stage's state lives
-// in rings of 8 rows that stay in cache, and only x0, v0 and the result touch whole fields.
+// finished rows up to q + 2 (all that the elements of row q reach), so each stage's state and
+// a1 .. a3 live in rings of 8 rows that stay in cache, and only x0, v0 and the result touch
+// whole fields.
 // A band of rows [r0, r1) runs stage s over [r0 - 2 (4 - s), r1 + 2 (4 - s)), recomputing the
 // rows its neighbours own, so bands need no synchronisation and every row's arithmetic is the
 // same whatever the banding.
@@ -155,43 +156,33 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
       const double* __restrict xr = x0.row(c, q);
       const double* __restrict vr = v0.row(c, q);
       const double* __restrict vs = stage_v[s].row(c, q);  // this stage's k_x
-      double* __restrict sum_x = band.row(R::kSumX, c, q);
-      double* __restrict sum_v = band.row(R::kSumV, c, q);
       switch (s) {
-        case 1: {
-          double* __restrict xn = band.row(R::kX2, c, q);
-          double* __restrict vn = band.row(R::kV2, c, q);
-#pragma GCC ivdep
-          for (int i = 0; i < nx; ++i) {
-            sum_x[i] = a[i];
-            sum_v[i] = a[i];
-            xn[i] = xr[i] + half * vr[i];
-            vn[i] = vr[i] + half * a[i];
-          }
-          break;
-        }
+        case 1:
         case 2:
-        case 3: {
-          const double next_step = s == 2 ? half : h;
-          double* __restrict xn = band.row(s == 2 ? R::kX3 : R::kX4, c, q);
-          double* __restrict vn = band.row(s == 2 ? R::kV3 : R::kV4, c, q);
+        case 3: {  // keep a_s for the final combination; form the next stage's state
+          const double next_step = s == 3 ? h : half;
+          double* __restrict keep = band.row(s == 1 ? R::kA1 : s == 2 ? R::kA2 : R::kA3, c, q);
+          double* __restrict xn = band.row(s == 1 ? R::kX2 : s == 2 ? R::kX3 : R::kX4, c, q);
+          double* __restrict vn = band.row(s == 1 ? R::kV2 : s == 2 ? R::kV3 : R::kV4, c, q);
 #pragma GCC ivdep
           for (int i = 0; i < nx; ++i) {
-            sum_x[i] += a[i];
-            sum_v[i] += 2.0 * a[i];
+            keep[i] = a[i];
             xn[i] = xr[i] + next_step * vs[i];
             vn[i] = vr[i] + next_step * a[i];
           }
           break;
         }
         case 4: {
+          const double* __restrict a1 = band.row(R::kA1, c, q);
+          const double* __restrict a2 = band.row(R::kA2, c, q);
+          const double* __restrict a3 = band.row(R::kA3, c, q);
           double* __restrict xf = xo.c[c] + static_cast<long>(q) * nx;
           double* __restrict vf = vo.c[c] + static_cast<long>(q) * nx;
           ctx.spans.for_row(q, [&](int i0, int i1) {
 #pragma GCC ivdep
             for (int i = i0; i < i1; ++i) {
-              xf[i] = xr[i] + h * vr[i] + x_weight * sum_x[i];
-              vf[i] = vr[i] + v_weight * (sum_v[i] + a[i]);
+              xf[i] = xr[i] + h * vr[i] + x_weight * ((a1[i] + a2[i]) + a3[i]);
+              vf[i] = vr[i] + v_weight * (((a1[i] + 2.0 * a2[i]) + 2.0 * a3[i]) + a[i]);
             }
             if (c == 0) ws_updates[q] += i1 - i0;
           });

@@ -40,7 +40,7 @@ inline std::pair<int, int> band_rows(int t, int count, int ny) {
 class Rk4Band {
  public:
   static constexpr int kRows = 8;  // ring depth: a power of two above the 7 rows alive at once
-  enum Ring { kX2, kV2, kX3, kV3, kX4, kV4, kSumX, kSumV, kRingCount };
+  enum Ring { kX2, kV2, kX3, kV3, kX4, kV4, kA1, kA2, kA3, kRingCount };
   void resize(int nx) {
     m_nx = nx;
     m_storage.assign(static_cast<std::size_t>(kRingCount) * 3 * kRows * nx, 0.0);
