@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "drape/core/accelerations.hpp"
 #include "drape/core/scenes.hpp"
@@ -158,6 +159,49 @@ TEST(Statics, AFullyPinnedClothIsNeverIntegrated) {
   EXPECT_EQ(sim.counters().integrated_particles, 0u);
   EXPECT_GT(sim.counters().steps, 0u);
   EXPECT_TRUE((sim.positions(id) == start).all());
+}
+
+}  // namespace
+}  // namespace drape
+
+namespace drape {
+namespace {
+
+// Each preset hung from its two top corners, undamped but for its springs, for 1.5 s.
+struct Hang {
+  double strain;   // largest structural strain
+  double kinetic;  // J
+  double sag;      // m, how far the middle of the top edge hangs below the pins
+};
+Hang hang(const std::string& preset) {
+  Simulation sim;
+  ClothSpec spec = scenes::hanging_cloth(16);
+  spec.material = *material_preset(preset);
+  spec.forces.damping = 0.0;
+  const ClothId id = sim.add_cloth(spec);
+  sim.set_sleep(SleepSettings{false});
+  test::run_frames(sim, 90, 1.0 / 60.0);
+  EXPECT_FALSE(sim.health(id).diverged) << preset << ": " << sim.health(id).reason;
+  const int top_middle = sim.model(id).index(8, 15);
+  const double pins_y = sim.pins(id).front().position.y();
+  return {sim.max_strain(id), sim.energy(id).kinetic, pins_y - sim.positions(id)(top_middle, 1)};
+}
+
+TEST(Materials, PresetsBehaveDifferently) {
+  const Hang canvas = hang("canvas");
+  const Hang silk = hang("silk");
+  const Hang knit = hang("knit");
+  const Hang rubber = hang("rubber");
+  // Knit, soft in every direction, stretches far more than the others; canvas, stiff in all
+  // three, least.
+  for (const Hang* other : {&canvas, &silk, &rubber}) EXPECT_GT(knit.strain, 5.0 * other->strain);
+  for (const Hang* other : {&silk, &knit, &rubber}) EXPECT_GT(other->strain, canvas.strain);
+  // Silk, soft in shear and bending, drapes: its top edge sags between the pins more than the
+  // stiffer canvas and rubber.
+  EXPECT_GT(silk.sag, 2.0 * canvas.sag);
+  EXPECT_GT(silk.sag, 2.0 * rubber.sag);
+  // Rubber, barely damped, keeps swinging after canvas has calmed down.
+  EXPECT_GT(rubber.kinetic, 5.0 * canvas.kinetic);
 }
 
 }  // namespace
