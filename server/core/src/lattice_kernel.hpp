@@ -168,9 +168,9 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
 
 // a = F / m + g for row j, F the sum of the six spring families (out of row j: +f, into row j
 // from row j - dj: -f), the aerodynamic triangles of quad rows j and j-1, viscous wind
-// c_w (u - v) and global damping -c_d v. Writes s.accel().
+// c_w (u - v) and global damping -c_d v. Writes out[c][i] (by default s.accel()).
 template <bool kAero, bool kViscous>
-void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScratch& s) {
+void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
   const int nx = m.nx;
   const int slot = j % kRingDepth;
   const double inv_mass = 1.0 / m.mass;
@@ -192,7 +192,7 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
     const double g = m.forces.gravity[c];
     const double u = kViscous ? m.forces.wind.velocity[c] : 0.0;
     const double* __restrict vr = v.row(c, j);
-    double* __restrict a = s.accel(c);
+    double* __restrict a = out_rows[c];
     // The output row is never one of the input rows: no dependence between iterations.
 #pragma GCC ivdep
     for (int i = 0; i < nx; ++i) {
@@ -209,13 +209,13 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
   }
 }
 
-inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s) {
+inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
   const bool aero = has_aero(m);
   const bool viscous = has_viscous_wind(m);
   if (aero) {
-    viscous ? finish_row_impl<true, true>(m, v, j, s) : finish_row_impl<true, false>(m, v, j, s);
+    viscous ? finish_row_impl<true, true>(m, v, j, s, out_rows) : finish_row_impl<true, false>(m, v, j, s, out_rows);
   } else {
-    viscous ? finish_row_impl<false, true>(m, v, j, s) : finish_row_impl<false, false>(m, v, j, s);
+    viscous ? finish_row_impl<false, true>(m, v, j, s, out_rows) : finish_row_impl<false, false>(m, v, j, s, out_rows);
   }
 }
 
@@ -225,10 +225,11 @@ template <class Sink>
 void for_each_acceleration_row(const ClothModel& m, const RowSource& x, const RowSource& v, int row_begin,
                                int row_end, KernelScratch& s, Sink&& sink) {
   for (int j = std::max(0, row_begin - 2); j < row_begin; ++j) row_elements(m, x, v, j, row_begin, s);
-  const double* a[3] = {s.accel(0), s.accel(1), s.accel(2)};
+  double* const rows[3] = {s.accel(0), s.accel(1), s.accel(2)};
+  const double* a[3] = {rows[0], rows[1], rows[2]};
   for (int j = row_begin; j < row_end; ++j) {
     row_elements(m, x, v, j, j, s);
-    finish_row(m, v, j, s);
+    finish_row(m, v, j, s, rows);
     sink(j, a);
   }
 }

@@ -150,23 +150,25 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
       for (int j = std::max(0, q - 2); j < q; ++j) row_elements(m, stage_x[s], stage_v[s], j, q, ks);
     }
     row_elements(m, stage_x[s], stage_v[s], q, q, ks);
-    finish_row(m, stage_v[s], q, ks);
+    // Stages 1-3 write their accelerations straight into the rings the last stage reads.
+    const R::Ring kept = s == 1 ? R::kA1 : s == 2 ? R::kA2 : R::kA3;
+    double* const a_rows[3] = {s < 4 ? band.row(kept, 0, q) : ks.accel(0), s < 4 ? band.row(kept, 1, q) : ks.accel(1),
+                               s < 4 ? band.row(kept, 2, q) : ks.accel(2)};
+    finish_row(m, stage_v[s], q, ks, a_rows);
     for (int c = 0; c < 3; ++c) {
-      const double* __restrict a = ks.accel(c);
+      const double* __restrict a = a_rows[c];
       const double* __restrict xr = x0.row(c, q);
       const double* __restrict vr = v0.row(c, q);
       const double* __restrict vs = stage_v[s].row(c, q);  // this stage's k_x
       switch (s) {
         case 1:
         case 2:
-        case 3: {  // keep a_s for the final combination; form the next stage's state
+        case 3: {  // form the next stage's state
           const double next_step = s == 3 ? h : half;
-          double* __restrict keep = band.row(s == 1 ? R::kA1 : s == 2 ? R::kA2 : R::kA3, c, q);
           double* __restrict xn = band.row(s == 1 ? R::kX2 : s == 2 ? R::kX3 : R::kX4, c, q);
           double* __restrict vn = band.row(s == 1 ? R::kV2 : s == 2 ? R::kV3 : R::kV4, c, q);
 #pragma GCC ivdep
           for (int i = 0; i < nx; ++i) {
-            keep[i] = a[i];
             xn[i] = xr[i] + next_step * vs[i];
             vn[i] = vr[i] + next_step * a[i];
           }
