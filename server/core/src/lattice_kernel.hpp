@@ -14,6 +14,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <memory>
 #include <vector>
 
 #include "drape/core/cloth.hpp"
@@ -23,7 +25,30 @@ namespace drape::detail {
 
 constexpr int kRingDepth = 3;      // element rows j-2, j-1, j
 constexpr int kAeroTriangles = 2;  // per lattice quad
-constexpr int kPad = 2;            // zero guard entries each side of a ring row (|di| <= 2)
+constexpr int kPad = 8;            // zero guard entries each side of a ring row (|di| <= 2); one
+                                   // cache line, so that every row starts on a 64-byte boundary
+constexpr int kLine = 8;           // doubles per 64-byte cache line
+
+// A zero-initialised array of doubles starting on a cache line, so that the vector loads and
+// stores of the row loops never straddle two lines.
+class AlignedBuffer {
+ public:
+  void assign(std::size_t count) {
+    const std::size_t bytes = (count * sizeof(double) + 63) / 64 * 64;
+    m_data.reset(static_cast<double*>(std::aligned_alloc(64, bytes)));
+    std::fill(m_data.get(), m_data.get() + count, 0.0);
+  }
+  double* data() { return m_data.get(); }
+
+ private:
+  struct Free {
+    void operator()(double* p) const { std::free(p); }
+  };
+  std::unique_ptr<double, Free> m_data;
+};
+
+// Row stride, in doubles, for rows of nx entries plus guards: a whole number of cache lines.
+inline int padded_stride(int nx) { return (nx + 2 * kPad + kLine - 1) / kLine * kLine; }
 
 // Where row j of a 3-component field lives: base[c] + (j & mask) * stride. A whole field has
 // mask = -1 (all rows); a ring of 2^k rows has mask = 2^k - 1.
@@ -50,9 +75,9 @@ class KernelScratch {
  public:
   void resize(int nx) {
     m_nx = nx;
-    m_stride = nx + 2 * kPad;
+    m_stride = padded_stride(nx);
     const int rows = kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + 1 + 3;
-    m_storage.assign(static_cast<std::size_t>(rows) * m_stride, 0.0);
+    m_storage.assign(static_cast<std::size_t>(rows) * m_stride);
   }
   int nx() const { return m_nx; }
   // Force on the first particle of family f's spring starting at (i, j), for slot = j % 3.
@@ -68,7 +93,7 @@ class KernelScratch {
   double* row(int k) { return m_storage.data() + static_cast<std::size_t>(k) * m_stride + kPad; }
   int m_nx = 0;
   int m_stride = 0;
-  std::vector<double> m_storage;
+  AlignedBuffer m_storage;
 };
 
 // Springs of one family starting in row j, i in [lo, hi): force on the first particle,

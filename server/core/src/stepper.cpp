@@ -45,9 +45,11 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
     need(stage_v[s], dopri5);
     need(stage_a[s], dopri5);
   }
-  scratch.assign(bands, KernelScratch{});
+  scratch.clear();
+  scratch.resize(bands);
   for (KernelScratch& s : scratch) s.resize(nx);
-  rk4.assign(method == Method::rk4 ? bands : 0, Rk4Band{});
+  rk4.clear();
+  rk4.resize(method == Method::rk4 ? bands : 0);
   for (Rk4Band& b : rk4) b.resize(nx);
   row_sums.assign(ny, 0.0);
   row_updates.assign(ny, 0);

@@ -43,17 +43,19 @@ class Rk4Band {
   enum Ring { kX2, kV2, kX3, kV3, kX4, kV4, kA1, kA2, kA3, kRingCount };
   void resize(int nx) {
     m_nx = nx;
-    m_storage.assign(static_cast<std::size_t>(kRingCount) * 3 * kRows * nx, 0.0);
+    m_stride = padded_stride(nx);
+    m_storage.assign(static_cast<std::size_t>(kRingCount) * 3 * kRows * m_stride);
     for (KernelScratch& s : stages) s.resize(nx);
   }
-  double* row(Ring ring, int c, int j) { return base(ring, c) + static_cast<long>(j & (kRows - 1)) * m_nx; }
-  RowSource source(Ring ring) { return {{base(ring, 0), base(ring, 1), base(ring, 2)}, m_nx, kRows - 1}; }
+  double* row(Ring ring, int c, int j) { return base(ring, c) + static_cast<long>(j & (kRows - 1)) * m_stride; }
+  RowSource source(Ring ring) { return {{base(ring, 0), base(ring, 1), base(ring, 2)}, m_stride, kRows - 1}; }
   std::array<KernelScratch, 4> stages;  // one element ring per RK stage
 
  private:
-  double* base(Ring ring, int c) { return m_storage.data() + static_cast<std::size_t>(ring * 3 + c) * kRows * m_nx; }
+  double* base(Ring ring, int c) { return m_storage.data() + static_cast<std::size_t>(ring * 3 + c) * kRows * m_stride; }
   int m_nx = 0;
-  std::vector<double> m_storage;
+  int m_stride = 0;  // doubles per ring row: whole cache lines
+  AlignedBuffer m_storage;
 };
 
 // Buffers of one cloth's steps, allocated once (and again only when the cloth is rebuilt).
