@@ -44,8 +44,10 @@ inline double energy_scale(const ClothModel& m, const Energy& e) {
   return e.kinetic + e.elastic + m.mass * m.particle_count() * m.forces.gravity.norm() * size + 1e-300;
 }
 
-// Largest |L - L0| / L0 over the structural springs; NaN if any position is not finite.
-inline double max_structural_strain(const ClothModel& m, const Field3& x) {
+// Largest |L - L0| / L0 over the structural springs starting in rows [row_begin, row_end)
+// (all rows by default); NaN if any position they join is not finite.
+inline double max_structural_strain(const ClothModel& m, const Field3& x, int row_begin = 0, int row_end = -1) {
+  if (row_end < 0) row_end = m.ny;
   double worst = 0.0;
   bool finite = true;
   const double* px = x.col(0).data();
@@ -55,7 +57,7 @@ inline double max_structural_strain(const ClothModel& m, const Field3& x) {
     if (fam.type != SpringType::structural) continue;
     const int offset = fam.dj * m.nx + fam.di;  // index of q minus index of p
     const double inv_rest = 1.0 / fam.rest_length;
-    for (int j = 0; j + fam.dj < m.ny; ++j) {
+    for (int j = row_begin; j < row_end && j + fam.dj < m.ny; ++j) {
       for (int p = j * m.nx; p < j * m.nx + m.nx - fam.di; ++p) {
         const double dx = px[p + offset] - px[p];
         const double dy = py[p + offset] - py[p];

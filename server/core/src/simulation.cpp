@@ -20,6 +20,7 @@ struct BandResult {
   std::uint64_t tests = 0;   // particle-obstacle tests
   std::uint64_t contacts = 0;
   Aabb box;
+  double strain = 0.0;       // largest structural strain of the band's rows (per frame)
 };
 
 std::string format_reason(const char* what, double value, const char* unit, double limit) {
@@ -327,21 +328,46 @@ struct Simulation::World {
       }
       out.last_dt = h;
     }
-    if (healthy) healthy = check_frame(d, duration, check_energy, energy_before);
+    if (healthy) healthy = check_frame(e, duration, check_energy, energy_before);
     if (healthy) {
-      d.good_x = d.x;
-      d.good_v = d.v;
-      d.good_pins = d.pins;
+      keep_as_good(e);
       update_sleep(e, duration);
     }
     return out;
   }
 
+  // The state at the end of a healthy frame, kept for restore_last_good; copied band by band.
+  void keep_as_good(ClothEntry& e) {
+    ClothData& d = e.data;
+    const int bands = static_cast<int>(e.bands.size());
+    auto copy_rows = [&](int t) {
+      const auto [r0, r1] = detail::band_rows(t, bands, d.model.ny);
+      const Eigen::Index begin = static_cast<Eigen::Index>(r0) * d.model.nx;
+      const Eigen::Index count = static_cast<Eigen::Index>(r1 - r0) * d.model.nx;
+      d.good_x.middleRows(begin, count) = d.x.middleRows(begin, count);
+      d.good_v.middleRows(begin, count) = d.v.middleRows(begin, count);
+    };
+    parallel_for(executor, bands, copy_rows);
+    d.good_pins = d.pins;
+  }
+
   // Checks done once per frame: strain (also catching non-finite positions) and, for an
   // energy-conserving cloth, energy growth.
-  bool check_frame(ClothData& d, double duration, bool check_energy, double energy_before) {
-    const double strain = detail::max_structural_strain(d.model, d.x);
-    if (!std::isfinite(strain)) return diverge(d, duration, "non-finite position");
+  bool check_frame(ClothEntry& e, double duration, bool check_energy, double energy_before) {
+    ClothData& d = e.data;
+    const int bands = static_cast<int>(e.bands.size());
+    auto strain_rows = [&](int t) {
+      const auto [r0, r1] = detail::band_rows(t, bands, d.model.ny);
+      e.bands[t].strain = detail::max_structural_strain(d.model, d.x, r0, r1);
+    };
+    parallel_for(executor, bands, strain_rows);
+    double strain = 0.0;
+    bool finite = true;
+    for (const BandResult& b : e.bands) {
+      finite = finite && std::isfinite(b.strain);
+      strain = std::max(strain, b.strain);
+    }
+    if (!finite) return diverge(d, duration, "non-finite position");
     if (strain > limits.max_strain) return diverge(d, duration, format_reason("strain", strain, "", limits.max_strain));
     if (check_energy) {
       const Energy after = detail::energy(d.model, d.x, d.v);
