@@ -33,10 +33,11 @@ constexpr int kWarmUpSteps = 16;
 constexpr int kStepsPerFrame = 8;
 constexpr double kDopriTolerance = 1e-6;
 
-// Timed frames between restores of the snapshot. Explicit Euler is unstable at this dt (its
-// stiffest mode grows by about sqrt(3) per step): the cloth diverges some 30 steps after its
-// flat start, so its batches stop well before that.
-int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 1 : 8; }
+// Timed frames between restores of the snapshot. A restore reallocates the step buffers, which
+// then start cold, so restores are rare: every 64 frames (0.1 s of simulated time). Explicit
+// Euler is unstable at this dt (its stiffest mode grows by about sqrt(3) per step): the cloth
+// diverges some 30 steps after its flat start, so its batches stop well before that.
+int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 1 : 64; }
 
 void bm_step(benchmark::State& state, drape::Method method, int n, int threads) {
   std::optional<drape::ThreadPool> pool;  // declared before the simulation, which uses it

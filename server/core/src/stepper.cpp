@@ -45,12 +45,18 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
     need(stage_v[s], dopri5);
     need(stage_a[s], dopri5);
   }
-  scratch.clear();
-  scratch.resize(bands);
-  for (KernelScratch& s : scratch) s.resize(nx);
-  rk4.clear();
-  rk4.resize(method == Method::rk4 ? bands : 0);
-  for (Rk4Band& b : rk4) b.resize(nx);
+  // Row buffers are rebuilt only when their shape changes (they hold nothing between steps).
+  if (static_cast<int>(scratch.size()) != bands || scratch.front().nx() != nx) {
+    scratch.clear();
+    scratch.resize(bands);
+    for (KernelScratch& s : scratch) s.resize(nx);
+  }
+  const int rk4_bands = method == Method::rk4 ? bands : 0;
+  if (static_cast<int>(rk4.size()) != rk4_bands || (rk4_bands > 0 && rk4.front().nx() != nx)) {
+    rk4.clear();
+    rk4.resize(rk4_bands);
+    for (Rk4Band& b : rk4) b.resize(nx);
+  }
   row_sums.assign(ny, 0.0);
   row_updates.assign(ny, 0);
   if (!verlet) accel_valid = false;

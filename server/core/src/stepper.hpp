@@ -47,6 +47,7 @@ class Rk4Band {
     m_storage.assign(static_cast<std::size_t>(kRingCount) * 3 * kRows * m_stride);
     for (KernelScratch& s : stages) s.resize(nx);
   }
+  int nx() const { return m_nx; }
   double* row(Ring ring, int c, int j) { return base(ring, c) + static_cast<long>(j & (kRows - 1)) * m_stride; }
   RowSource source(Ring ring) { return {{base(ring, 0), base(ring, 1), base(ring, 2)}, m_stride, kRows - 1}; }
   std::array<KernelScratch, 4> stages;  // one element ring per RK stage
