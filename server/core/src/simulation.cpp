@@ -77,7 +77,7 @@ struct Simulation::World {
   SleepSettings sleep;
   WorkCounters counters;
   Executor* executor = nullptr;
-  int min_parallel_particles = 4096;
+  int min_parallel_particles = 1024;
   std::vector<Obstacle> active;  // obstacles touching the cloth being stepped, capacity reserved
 
   ClothEntry& cloth(ClothId id) {

@@ -164,7 +164,7 @@ class Simulation {
   // --- threads ---
   // Work is split across executor->concurrency() tasks for cloths of at least
   // min_parallel_particles particles. The executor must outlive the simulation or be reset.
-  void set_executor(Executor* executor, int min_parallel_particles = 4096);
+  void set_executor(Executor* executor, int min_parallel_particles = 1024);
 
   // --- snapshots: the whole simulated world, for restore; the run continues bit for bit ---
   struct Snapshot;
