@@ -12,8 +12,9 @@
 namespace drape {
 
 void add_run_command(CLI::App& app, RunOptions& options) {
-  CLI::App* run = app.add_subcommand("run", "Simulate the default scene (a cloth hanging from two pins) "
-                                            "as fast as possible and print a summary");
+  CLI::App* run = app.add_subcommand("run",
+                                     "Simulate the default scene (a cloth hanging from two pins) "
+                                     "as fast as possible and print a summary");
   run->add_option("--seconds", options.seconds, "Simulated time, s")->check(CLI::Range(0.0, 1e6));
   run->add_option("--size", options.size, "Particles per side of the cloth")->check(CLI::Range(2, 4096));
   std::vector<std::string> methods;
@@ -51,8 +52,8 @@ int run_simulation(const RunOptions& options) {
   const int frames = static_cast<int>(std::ceil(options.seconds * options.rate - 1e-9));
   const double frame = 1.0 / options.rate;
   const long particles = sim.model(cloth).particle_count();
-  std::printf("drape run: %d x %d cloth (%ld particles), %s, %s, %d thread(s)\n", options.size, options.size,
-              particles, options.method.c_str(), options.material.c_str(), options.threads);
+  std::printf("drape run: %d x %d cloth (%ld particles), %s, %s, %d thread(s)\n", options.size, options.size, particles,
+              options.method.c_str(), options.material.c_str(), options.threads);
   std::printf("stable-step estimate %.3e s (omega_max %.1f rad/s)\n", sim.stability(cloth).stable_dt,
               sim.stability(cloth).omega_max);
   const auto start = std::chrono::steady_clock::now();
@@ -71,8 +72,8 @@ int run_simulation(const RunOptions& options) {
   std::printf("simulated %.3f s in %ld steps (dt %.3e s), wall time %.3f s, %.2fx real time\n", sim.time(), steps,
               steps > 0 ? sim.time() / static_cast<double>(steps) : 0.0, wall, wall > 0.0 ? sim.time() / wall : 0.0);
   std::printf("%.1f ns per particle-step\n", steps > 0 ? wall * 1e9 / particle_steps : 0.0);
-  std::printf("energy: kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J\n", e.kinetic, e.elastic,
-              e.gravity, e.total());
+  std::printf("energy: kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J\n", e.kinetic, e.elastic, e.gravity,
+              e.total());
   std::printf("max structural strain %.4f %%\n", 100.0 * sim.max_strain(cloth));
   return 0;
 }

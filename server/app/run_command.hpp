@@ -10,13 +10,13 @@ class App;
 namespace drape {
 
 struct RunOptions {
-  double seconds = 2.0;         // s of simulated time
-  int size = 32;                // particles per side of the default cloth
-  std::string method = "rk4";   // integrator name
-  double dt = 1.0 / 600.0;      // s, largest step
-  bool fixed_dt = false;        // use dt as is, not capped by the stable-step estimate
-  double rate = 60.0;           // frames per simulated second
-  int threads = 1;              // worker threads, including the main one
+  double seconds = 2.0;        // s of simulated time
+  int size = 32;               // particles per side of the default cloth
+  std::string method = "rk4";  // integrator name
+  double dt = 1.0 / 600.0;     // s, largest step
+  bool fixed_dt = false;       // use dt as is, not capped by the stable-step estimate
+  double rate = 60.0;          // frames per simulated second
+  int threads = 1;             // worker threads, including the main one
   std::string material = "canvas";
 };
 

@@ -37,8 +37,8 @@ class ThreadPool final : public Executor {
   void* m_context = nullptr;
   void (*m_task)(void*, int) = nullptr;
   int m_tasks = 0;
-  std::atomic<int> m_next{0};         // next task index to take
-  std::atomic<int> m_finished{0};     // workers done with the current generation
+  std::atomic<int> m_next{0};      // next task index to take
+  std::atomic<int> m_finished{0};  // workers done with the current generation
   std::atomic<std::uint64_t> m_generation{0};
   std::atomic<bool> m_stop{false};
   std::mutex m_mutex;

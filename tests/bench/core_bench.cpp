@@ -91,8 +91,8 @@ void bm_step(benchmark::State& state, drape::Method method, int n, int threads) 
   }
   const auto particle_steps = static_cast<std::int64_t>(steps) * n * n;
   state.SetItemsProcessed(particle_steps);
-  state.counters["ns_per_particle_step"] =
-      benchmark::Counter(static_cast<double>(particle_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_particle_step"] = benchmark::Counter(
+      static_cast<double>(particle_steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["grid"] = n;
 }
 
@@ -111,8 +111,8 @@ void register_benchmarks() {
       for (const int threads : {1, 2}) {
         const std::string name =
             "BM_Step/" + method_name + "/" + std::to_string(n) + "/threads:" + std::to_string(threads);
-        auto* b = benchmark::RegisterBenchmark(
-            name.c_str(), [=](benchmark::State& state) { bm_step(state, method, n, threads); });
+        auto* b = benchmark::RegisterBenchmark(name.c_str(),
+                                               [=](benchmark::State& state) { bm_step(state, method, n, threads); });
         b->Unit(benchmark::kMicrosecond);
         if (threads > 1) b->UseRealTime();
       }

@@ -12,10 +12,10 @@
 namespace drape {
 namespace {
 
-constexpr double kRest = 0.1;          // m
-constexpr double kStiffness = 100.0;   // N/m
-constexpr double kMass = 0.01;         // kg
-constexpr double kAmplitude = 0.01;    // m, initial stretch
+constexpr double kRest = 0.1;                         // m
+constexpr double kStiffness = 100.0;                  // N/m
+constexpr double kMass = 0.01;                        // kg
+constexpr double kAmplitude = 0.01;                   // m, initial stretch
 const double kOmega = std::sqrt(kStiffness / kMass);  // 100 rad/s
 
 struct Oscillator {
@@ -41,7 +41,8 @@ struct Oscillator {
 // x(t) - L0 for a start at rest from x - L0 = A.
 double exact_offset(double t, double zeta) {
   const double wd = kOmega * std::sqrt(1.0 - zeta * zeta);
-  return kAmplitude * std::exp(-zeta * kOmega * t) * (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t));
+  return kAmplitude * std::exp(-zeta * kOmega * t) *
+         (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t));
 }
 
 constexpr double kDuration = 0.5;  // s: omega T = 50 rad, about 8 periods
@@ -83,8 +84,8 @@ TEST(AnalyticSpring, SymplecticEulerStaysOnABoundedOrbit) {
   Oscillator o(Method::symplectic_euler, 0.0, kStep);
   EXPECT_LT(max_error(o, 0.0), 0.06 * kAmplitude);
   // It conserves the modified energy x^2 + v^2 / w^2 - h x v exactly: no secular drift.
-  const double modified = o.offset() * o.offset() + o.speed() * o.speed() / (kOmega * kOmega) -
-                          kStep * o.offset() * o.speed();
+  const double modified =
+      o.offset() * o.offset() + o.speed() * o.speed() / (kOmega * kOmega) - kStep * o.offset() * o.speed();
   EXPECT_NEAR(modified, kAmplitude * kAmplitude, 1e-9 * kAmplitude * kAmplitude);
 }
 

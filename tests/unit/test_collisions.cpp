@@ -94,7 +94,8 @@ Slide slide(double theta, double t) {
   sim.set_stepping(stepping);
   const Field3 start = sim.positions(id);
   test::run_frames(sim, static_cast<int>(std::lround(t * 100)), 0.01);
-  return {(sim.positions(id).row(0) - start.row(0)).matrix().dot(downhill), sim.velocities(id).row(0).matrix().dot(downhill)};
+  return {(sim.positions(id).row(0) - start.row(0)).matrix().dot(downhill),
+          sim.velocities(id).row(0).matrix().dot(downhill)};
 }
 
 TEST(Collisions, StaticFrictionHoldsBelowTheFrictionAngle) {

@@ -139,7 +139,7 @@ TEST(Skips, MovingObstacleWakesASleepingCloth) {
   Obstacle ball;
   ball.center = {0.0, 0.5, 3.0};
   ball.radius = 0.2;
-  ball.velocity = {0.0, 0.0, -2.0};  // reaches the cloth after about 1.4 s
+  ball.velocity = {0.0, 0.0, -2.0};                   // reaches the cloth after about 1.4 s
   const ObstacleId ball_id = sim.add_obstacle(ball);  // adding it wakes everything
   test::run_frames(sim, 60, 1.0 / 60.0);
   EXPECT_TRUE(sim.asleep(id));  // far away: back to sleep

@@ -54,13 +54,14 @@ double finite_omega_max(const ClothSpec& spec) {
     k.col(col) = -m.mass * Eigen::Map<const Eigen::VectorXd>(da.data(), 3 * n);
   }
   const Eigen::MatrixXd sym = 0.5 * (k + k.transpose());
-  return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff() / m.mass);
+  return std::sqrt(
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff() / m.mass);
 }
 
 TEST(Stability, EstimateBoundsTheFiniteClothTightly) {
-  for (const auto& [name, material] : {std::pair{"canvas", *material_preset("canvas")},
-                                       std::pair{"silk", *material_preset("silk")},
-                                       std::pair{"knit", *material_preset("knit")}}) {
+  for (const auto& [name, material] :
+       {std::pair{"canvas", *material_preset("canvas")}, std::pair{"silk", *material_preset("silk")},
+        std::pair{"knit", *material_preset("knit")}}) {
     ClothSpec spec = scenes::swinging_cloth(12);
     spec.material = material;
     const double exact = finite_omega_max(spec);

@@ -29,14 +29,23 @@ TEST(Validation, BadClothValuesAreRejectedWithAReason) {
     change(spec);
     return validate(spec, 10000);
   };
-  EXPECT_NE(reason([](ClothSpec& s) { s.material.structural.stiffness = 0.0; }).find("structural stiffness"), std::string::npos);
+  EXPECT_NE(reason([](ClothSpec& s) { s.material.structural.stiffness = 0.0; }).find("structural stiffness"),
+            std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.material.shear.stiffness = -5.0; }).find("shear stiffness"), std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.material.flex.damping = kNaN; }).find("flex damping"), std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.particle_mass = -1.0; }).find("particle_mass"), std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.particle_mass = kInf; }).find("particle_mass"), std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.width = kNaN; }).find("width"), std::string::npos);
-  EXPECT_NE(reason([](ClothSpec& s) { s.nx = 1; s.ny = 1; }).find("at least 2"), std::string::npos);
-  EXPECT_NE(reason([](ClothSpec& s) { s.nx = 200; s.ny = 200; }).find("over the limit of 10000"), std::string::npos);
+  EXPECT_NE(reason([](ClothSpec& s) {
+              s.nx = 1;
+              s.ny = 1;
+            }).find("at least 2"),
+            std::string::npos);
+  EXPECT_NE(reason([](ClothSpec& s) {
+              s.nx = 200;
+              s.ny = 200;
+            }).find("over the limit of 10000"),
+            std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.v_axis = s.u_axis; }).find("parallel"), std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.forces.gravity.x() = kInf; }).find("gravity"), std::string::npos);
   EXPECT_NE(reason([](ClothSpec& s) { s.forces.wind.coefficient = -1.0; }).find("wind coefficient"), std::string::npos);

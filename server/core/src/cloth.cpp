@@ -20,10 +20,14 @@ std::pair<Vec3, Vec3> plane_axes(const ClothSpec& spec) {
 
 std::string_view pin_preset_name(PinPreset preset) {
   switch (preset) {
-    case PinPreset::none: return "none";
-    case PinPreset::top_corners: return "top_corners";
-    case PinPreset::top_edge: return "top_edge";
-    case PinPreset::nail: return "nail";
+    case PinPreset::none:
+      return "none";
+    case PinPreset::top_corners:
+      return "top_corners";
+    case PinPreset::top_edge:
+      return "top_edge";
+    case PinPreset::nail:
+      return "nail";
   }
   return "none";
 }
@@ -132,9 +136,12 @@ Field3 initial_positions(const ClothSpec& unresolved) {
 std::vector<int> pin_preset_particles(PinPreset preset, int nx, int ny) {
   const int top = (ny - 1) * nx;
   switch (preset) {
-    case PinPreset::none: return {};
-    case PinPreset::top_corners: return nx > 1 ? std::vector<int>{top, top + nx - 1} : std::vector<int>{top};
-    case PinPreset::nail: return {top + (nx - 1) / 2};
+    case PinPreset::none:
+      return {};
+    case PinPreset::top_corners:
+      return nx > 1 ? std::vector<int>{top, top + nx - 1} : std::vector<int>{top};
+    case PinPreset::nail:
+      return {top + (nx - 1) / 2};
     case PinPreset::top_edge: {
       std::vector<int> row(nx);
       for (int i = 0; i < nx; ++i) row[i] = top + i;

@@ -36,13 +36,13 @@ inline Vec3 nearest_surface_point(const Obstacle& o, const Vec3& q) {
       const Vec3 clamped = to_box_frame(o, q).cwiseMax(-o.half_extents).cwiseMin(o.half_extents);
       return from_box_frame(o, clamped);
     }
-    case ObstacleShape::plane: return q - o.normal.dot(q - o.center) * o.normal;
+    case ObstacleShape::plane:
+      return q - o.normal.dot(q - o.center) * o.normal;
   }
   return q;
 }
 
-inline void resolve_contact(const Obstacle& o, const Penetration& hit, const Vec3& x_prev, double h, Vec3& x,
-                            Vec3& v) {
+inline void resolve_contact(const Obstacle& o, const Penetration& hit, const Vec3& x_prev, double h, Vec3& x, Vec3& v) {
   const ContactParams& c = o.contact;
   const Vec3& n = hit.normal;
   const Vec3 w = v - o.velocity;

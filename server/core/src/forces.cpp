@@ -6,9 +6,12 @@ namespace drape {
 
 std::string_view wind_model_name(WindModel model) {
   switch (model) {
-    case WindModel::none: return "none";
-    case WindModel::viscous: return "viscous";
-    case WindModel::aerodynamic: return "aerodynamic";
+    case WindModel::none:
+      return "none";
+    case WindModel::viscous:
+      return "viscous";
+    case WindModel::aerodynamic:
+      return "aerodynamic";
   }
   return "none";
 }

@@ -7,18 +7,23 @@ namespace drape {
 
 std::string_view method_name(Method method) {
   switch (method) {
-    case Method::explicit_euler: return "explicit_euler";
-    case Method::symplectic_euler: return "symplectic_euler";
-    case Method::velocity_verlet: return "velocity_verlet";
-    case Method::rk4: return "rk4";
-    case Method::dopri5: return "dopri5";
+    case Method::explicit_euler:
+      return "explicit_euler";
+    case Method::symplectic_euler:
+      return "symplectic_euler";
+    case Method::velocity_verlet:
+      return "velocity_verlet";
+    case Method::rk4:
+      return "rk4";
+    case Method::dopri5:
+      return "dopri5";
   }
   return "rk4";
 }
 
 const std::vector<Method>& all_methods() {
-  static const std::vector<Method> methods = {Method::explicit_euler, Method::symplectic_euler,
-                                              Method::velocity_verlet, Method::rk4, Method::dopri5};
+  static const std::vector<Method> methods = {Method::explicit_euler, Method::symplectic_euler, Method::velocity_verlet,
+                                              Method::rk4, Method::dopri5};
   return methods;
 }
 
@@ -32,10 +37,14 @@ std::optional<Method> parse_method(std::string_view name) {
 int method_order(Method method) {
   switch (method) {
     case Method::explicit_euler:
-    case Method::symplectic_euler: return 1;
-    case Method::velocity_verlet: return 2;
-    case Method::rk4: return 4;
-    case Method::dopri5: return 5;
+    case Method::symplectic_euler:
+      return 1;
+    case Method::velocity_verlet:
+      return 2;
+    case Method::rk4:
+      return 4;
+    case Method::dopri5:
+      return 5;
   }
   return 0;
 }

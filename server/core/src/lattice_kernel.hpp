@@ -66,9 +66,7 @@ inline RowSource rows_of(const Field3& f, int nx) {
 struct MutableFieldView {
   double* c[3];
 };
-inline MutableFieldView mutable_view(Field3& f) {
-  return {{f.col(0).data(), f.col(1).data(), f.col(2).data()}};
-}
+inline MutableFieldView mutable_view(Field3& f) { return {{f.col(0).data(), f.col(1).data(), f.col(2).data()}}; }
 
 // Row buffers of one task for one evaluation stream, allocated once for a lattice width nx.
 class KernelScratch {
@@ -247,8 +245,8 @@ inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScr
 // Calls sink(j, a) for each row j in [row_begin, row_end), in order, where a[c][i] is the
 // acceleration component c (m/s^2) of particle (i, j) at state (x, v).
 template <class Sink>
-void for_each_acceleration_row(const ClothModel& m, const RowSource& x, const RowSource& v, int row_begin,
-                               int row_end, KernelScratch& s, Sink&& sink) {
+void for_each_acceleration_row(const ClothModel& m, const RowSource& x, const RowSource& v, int row_begin, int row_end,
+                               KernelScratch& s, Sink&& sink) {
   for (int j = std::max(0, row_begin - 2); j < row_begin; ++j) row_elements(m, x, v, j, row_begin, s);
   double* const rows[3] = {s.accel(0), s.accel(1), s.accel(2)};
   const double* a[3] = {rows[0], rows[1], rows[2]};

@@ -54,8 +54,8 @@ std::optional<Material> material_preset(std::string_view name) {
 }
 
 std::string validate(const Material& material) {
-  for (auto [coefficients, name] : {std::pair{&material.structural, "structural"},
-                                    std::pair{&material.shear, "shear"}, std::pair{&material.flex, "flex"}}) {
+  for (auto [coefficients, name] : {std::pair{&material.structural, "structural"}, std::pair{&material.shear, "shear"},
+                                    std::pair{&material.flex, "flex"}}) {
     if (auto error = check(*coefficients, name); !error.empty()) return error;
   }
   return {};

@@ -8,9 +8,12 @@ namespace drape {
 
 std::string_view obstacle_shape_name(ObstacleShape shape) {
   switch (shape) {
-    case ObstacleShape::sphere: return "sphere";
-    case ObstacleShape::box: return "box";
-    case ObstacleShape::plane: return "plane";
+    case ObstacleShape::sphere:
+      return "sphere";
+    case ObstacleShape::box:
+      return "box";
+    case ObstacleShape::plane:
+      return "plane";
   }
   return "sphere";
 }
@@ -32,8 +35,8 @@ std::string validate(const Obstacle& o) {
     out << "velocity must be finite with magnitude at most 1e4 m/s";
   } else if (o.shape == ObstacleShape::sphere && !(in(o.radius, 0.0, 1e6) && o.radius > 0.0)) {
     out << "radius must be a finite number in (0, 1e6] m, got " << o.radius;
-  } else if (o.shape == ObstacleShape::box &&
-             !(o.half_extents.allFinite() && (o.half_extents.array() > 0.0).all() && o.half_extents.maxCoeff() <= 1e6)) {
+  } else if (o.shape == ObstacleShape::box && !(o.half_extents.allFinite() && (o.half_extents.array() > 0.0).all() &&
+                                                o.half_extents.maxCoeff() <= 1e6)) {
     out << "half_extents must be three finite numbers in (0, 1e6] m";
   } else if (o.shape == ObstacleShape::box &&
              !(o.rotation.allFinite() && (o.rotation.transpose() * o.rotation - Mat3::Identity()).norm() < 1e-6 &&
@@ -103,7 +106,7 @@ std::optional<Penetration> penetration(const Obstacle& o, const Vec3& p) {
     }
     case ObstacleShape::box: {
       const Vec3 q = to_box_frame(o, p);
-      const Vec3 gap = o.half_extents - q.cwiseAbs();            // > 0 on every axis when inside
+      const Vec3 gap = o.half_extents - q.cwiseAbs();  // > 0 on every axis when inside
       if ((gap.array() <= 0.0).any()) return std::nullopt;
       Eigen::Index axis = 0;
       gap.minCoeff(&axis);  // the nearest face

@@ -15,12 +15,12 @@ namespace {
 
 // Per-band results of the pass that follows every step.
 struct BandResult {
-  double max_speed2 = 0.0;   // m^2/s^2, largest squared speed in the band
+  double max_speed2 = 0.0;  // m^2/s^2, largest squared speed in the band
   bool finite = true;
-  std::uint64_t tests = 0;   // particle-obstacle tests
+  std::uint64_t tests = 0;  // particle-obstacle tests
   std::uint64_t contacts = 0;
   Aabb box;
-  double strain = 0.0;       // largest structural strain of the band's rows (per frame)
+  double strain = 0.0;  // largest structural strain of the band's rows (per frame)
 };
 
 std::string format_reason(const char* what, double value, const char* unit, double limit) {
@@ -35,18 +35,18 @@ std::string format_reason(const char* what, double value, const char* unit, doub
 struct ClothData {
   ClothSpec spec;
   ClothModel model;
-  Field3 x, v;                  // (n x 3) positions (m) and velocities (m/s)
-  std::vector<Pin> pins;        // sorted by particle
+  Field3 x, v;            // (n x 3) positions (m) and velocities (m/s)
+  std::vector<Pin> pins;  // sorted by particle
   ClothHealth health;
   StabilityEstimate stability;
   double stability_strain = 0.0;  // the strain the estimate assumed
   bool asleep = false;
-  double calm_time = 0.0;       // s the cloth has been below the sleep speed
-  double max_speed = 0.0;       // m/s after the last step
-  Aabb sleep_box;               // bounds when it fell asleep
-  Field3 good_x, good_v;        // state at the end of the last healthy frame
-  std::vector<Pin> good_pins;   // and its pins
-  double dopri_h = 0.0;         // s, next dopri5 step to try (0: start from the step cap)
+  double calm_time = 0.0;      // s the cloth has been below the sleep speed
+  double max_speed = 0.0;      // m/s after the last step
+  Aabb sleep_box;              // bounds when it fell asleep
+  Field3 good_x, good_v;       // state at the end of the last healthy frame
+  std::vector<Pin> good_pins;  // and its pins
+  double dopri_h = 0.0;        // s, next dopri5 step to try (0: start from the step cap)
 };
 
 struct ClothEntry {
@@ -130,7 +130,8 @@ struct Simulation::World {
 
   // The largest step the settings allow for this cloth, s.
   double step_cap(const ClothData& d) const {
-    if (stepping.auto_dt && d.stability.stable_dt > 0.0) return std::min(stepping.dt, stepping.safety * d.stability.stable_dt);
+    if (stepping.auto_dt && d.stability.stable_dt > 0.0)
+      return std::min(stepping.dt, stepping.safety * d.stability.stable_dt);
     return stepping.dt;
   }
 
@@ -176,7 +177,8 @@ struct Simulation::World {
         const auto [r0, r1] = detail::band_rows(t, bands, ny);
         Aabb box;
         for (int c = 0; c < 3; ++c) {
-          const auto col = d.x.col(c).segment(static_cast<Eigen::Index>(r0) * nx, static_cast<Eigen::Index>(r1 - r0) * nx);
+          const auto col =
+              d.x.col(c).segment(static_cast<Eigen::Index>(r0) * nx, static_cast<Eigen::Index>(r1 - r0) * nx);
           box.lo[c] = col.minCoeff();
           box.hi[c] = col.maxCoeff();
         }
@@ -311,7 +313,9 @@ struct Simulation::World {
             h = h_next;
             if (!(h > 1e-14)) healthy = diverge(d, t, "dopri5 step size underflow");
             break;
-          case detail::TrialStep::non_finite: healthy = diverge(d, t, "non-finite state"); break;
+          case detail::TrialStep::non_finite:
+            healthy = diverge(d, t, "non-finite state");
+            break;
         }
       }
       d.dopri_h = h;
@@ -488,8 +492,7 @@ void Simulation::set_particle_mass(ClothId id, double mass) {
 
 namespace {
 std::vector<Pin>::iterator find_pin(std::vector<Pin>& pins, int particle) {
-  return std::lower_bound(pins.begin(), pins.end(), particle,
-                          [](const Pin& pin, int p) { return pin.particle < p; });
+  return std::lower_bound(pins.begin(), pins.end(), particle, [](const Pin& pin, int p) { return pin.particle < p; });
 }
 }  // namespace
 
@@ -504,9 +507,7 @@ void Simulation::pin(ClothId id, int particle, const Vec3& position, const Vec3&
   m_world->rebuild(e);
 }
 
-void Simulation::pin_at_rest(ClothId id, int particle) {
-  pin(id, particle, positions(id).row(particle).transpose());
-}
+void Simulation::pin_at_rest(ClothId id, int particle) { pin(id, particle, positions(id).row(particle).transpose()); }
 
 void Simulation::set_pin_preset(ClothId id, PinPreset preset) {
   ClothEntry& e = m_world->cloth(id);

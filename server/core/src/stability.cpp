@@ -71,7 +71,8 @@ double amplification(Method method, double omega, double gamma, double h) {
   const double w2 = omega * omega;
   const Mat2 hz = {0.0, h, -h * w2, -h * gamma};  // h A, with d/dt (x, v) = A (x, v)
   switch (method) {
-    case Method::explicit_euler: return spectral_radius(Mat2::identity() + hz);
+    case Method::explicit_euler:
+      return spectral_radius(Mat2::identity() + hz);
     case Method::symplectic_euler:
     case Method::velocity_verlet: {
       // Velocity Verlet reusing the last step's acceleration is leapfrog: on the state
@@ -79,7 +80,8 @@ double amplification(Method method, double omega, double gamma, double h) {
       // v' = (1 - h gamma) v - h w2 x, x' = x + h v'.
       return spectral_radius({1.0 - h * h * w2, h * (1.0 - h * gamma), -h * w2, 1.0 - h * gamma});
     }
-    case Method::rk4: return spectral_radius(taylor(hz, 4, 0.0));
+    case Method::rk4:
+      return spectral_radius(taylor(hz, 4, 0.0));
     case Method::dopri5:
       // Stability function of the 5th-order Dormand-Prince solution: sum_{k<=5} z^k/k! + z^6/600.
       return spectral_radius(taylor(hz, 5, 1.0 / 600.0));

@@ -127,8 +127,8 @@ void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
 // A band of rows [r0, r1) runs stage s over [r0 - 2 (4 - s), r1 + 2 (4 - s)), recomputing the
 // rows its neighbours own, so bands need no synchronisation and every row's arithmetic is the
 // same whatever the banding.
-void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Field3& v, Field3& x_out,
-              Field3& v_out, long* ws_updates, double h, int r0, int r1) {
+void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Field3& v, Field3& x_out, Field3& v_out,
+              long* ws_updates, double h, int r0, int r1) {
   using R = Rk4Band;
   const ClothModel& m = ctx.model;
   const int nx = m.nx;
@@ -310,18 +310,23 @@ constexpr double kA[kStages][kStages - 1] = {
     {35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0},  // = b
 };
 // b - b_hat: the difference of the 5th- and 4th-order solutions.
-constexpr double kE[kStages] = {71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
-                                22.0 / 525.0, -1.0 / 40.0};
+constexpr double kE[kStages] = {71.0 / 57600.0,      0.0,          -71.0 / 16695.0, 71.0 / 1920.0,
+                                -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0};
 
 }  // namespace
 
 void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
   switch (method) {
-    case Method::explicit_euler: return step_euler(ctx, ws, x, v, h, false);
-    case Method::symplectic_euler: return step_euler(ctx, ws, x, v, h, true);
-    case Method::velocity_verlet: return step_verlet(ctx, ws, x, v, h);
-    case Method::rk4: return step_rk4(ctx, ws, x, v, h);
-    case Method::dopri5: break;  // adaptive: see step_dopri5
+    case Method::explicit_euler:
+      return step_euler(ctx, ws, x, v, h, false);
+    case Method::symplectic_euler:
+      return step_euler(ctx, ws, x, v, h, true);
+    case Method::velocity_verlet:
+      return step_verlet(ctx, ws, x, v, h);
+    case Method::rk4:
+      return step_rk4(ctx, ws, x, v, h);
+    case Method::dopri5:
+      break;  // adaptive: see step_dopri5
   }
 }
 

@@ -33,7 +33,8 @@ class FreeSpans {
 
 // Rows [begin, end) of band t when ny rows are split into `count` bands.
 inline std::pair<int, int> band_rows(int t, int count, int ny) {
-  return {static_cast<int>(static_cast<long>(ny) * t / count), static_cast<int>(static_cast<long>(ny) * (t + 1) / count)};
+  return {static_cast<int>(static_cast<long>(ny) * t / count),
+          static_cast<int>(static_cast<long>(ny) * (t + 1) / count)};
 }
 
 // Row rings of one band of the pipelined RK4 (see step_rk4 in stepper.cpp).
@@ -53,7 +54,9 @@ class Rk4Band {
   std::array<KernelScratch, 4> stages;  // one element ring per RK stage
 
  private:
-  double* base(Ring ring, int c) { return m_storage.data() + static_cast<std::size_t>(ring * 3 + c) * kRows * m_stride; }
+  double* base(Ring ring, int c) {
+    return m_storage.data() + static_cast<std::size_t>(ring * 3 + c) * kRows * m_stride;
+  }
   int m_nx = 0;
   int m_stride = 0;  // doubles per ring row: whole cache lines
   AlignedBuffer m_storage;
@@ -61,13 +64,13 @@ class Rk4Band {
 
 // Buffers of one cloth's steps, allocated once (and again only when the cloth is rebuilt).
 struct Workspace {
-  Field3 x_out, v_out;            // the state after the step (n x 3)
-  Field3 xs, vs;                  // stage state of velocity Verlet and dopri5 (n x 3)
-  Field3 accel;                   // velocity Verlet: a at the start of the next step (n x 3)
+  Field3 x_out, v_out;  // the state after the step (n x 3)
+  Field3 xs, vs;        // stage state of velocity Verlet and dopri5 (n x 3)
+  Field3 accel;         // velocity Verlet: a at the start of the next step (n x 3)
   bool accel_valid = false;
-  std::array<Field3, 7> stage_v;  // dopri5: stage velocities V_s = k_x,s (n x 3 each)
-  std::array<Field3, 7> stage_a;  // dopri5: stage accelerations A_s = k_v,s (n x 3 each)
-  bool fsal_valid = false;        // dopri5: stage_a[0] = a(x, v) of the current state
+  std::array<Field3, 7> stage_v;       // dopri5: stage velocities V_s = k_x,s (n x 3 each)
+  std::array<Field3, 7> stage_a;       // dopri5: stage accelerations A_s = k_v,s (n x 3 each)
+  bool fsal_valid = false;             // dopri5: stage_a[0] = a(x, v) of the current state
   std::vector<KernelScratch> scratch;  // one per band
   std::vector<Rk4Band> rk4;            // one per band, rk4 only
   std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order

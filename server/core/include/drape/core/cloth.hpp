@@ -2,9 +2,9 @@
 // The cloth: a rectangular lattice of particles joined by structural, shear and flex springs.
 
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
-#include <optional>
 #include <vector>
 
 #include "drape/core/forces.hpp"
@@ -27,17 +27,17 @@ std::optional<PinPreset> parse_pin_preset(std::string_view name);
 //   origin + (i / (nx-1)) * width * u_axis + (j / (ny-1)) * height * v_axis.
 // The default is a 1 m x 1 m vertical cloth facing +z, its top edge at y = 1 m.
 struct ClothSpec {
-  double width = 1.0;                    // m, along u_axis
-  double height = 1.0;                   // m, along v_axis
-  int nx = 32;                           // particles along u, >= 1
-  int ny = 32;                           // particles along v, >= 1 (nx * ny >= 2)
-  double particles_per_metre = 0.0;      // 1/m; if > 0 it sets nx = round(width * ppm) + 1 and
-                                         // ny = round(height * ppm) + 1 (see resolve_lattice)
-  Vec3 origin{-0.5, 0.0, 0.0};           // m, position of particle (0, 0)
-  Vec3 u_axis{1.0, 0.0, 0.0};            // unit vector, made orthonormal with v_axis
-  Vec3 v_axis{0.0, 1.0, 0.0};            // unit vector
-  double particle_mass = 1e-3;           // kg per particle, > 0; ignored if areal_density > 0
-  double areal_density = 0.0;            // kg/m^2; if > 0, particle mass = rho * w * h / (nx * ny)
+  double width = 1.0;                // m, along u_axis
+  double height = 1.0;               // m, along v_axis
+  int nx = 32;                       // particles along u, >= 1
+  int ny = 32;                       // particles along v, >= 1 (nx * ny >= 2)
+  double particles_per_metre = 0.0;  // 1/m; if > 0 it sets nx = round(width * ppm) + 1 and
+                                     // ny = round(height * ppm) + 1 (see resolve_lattice)
+  Vec3 origin{-0.5, 0.0, 0.0};       // m, position of particle (0, 0)
+  Vec3 u_axis{1.0, 0.0, 0.0};        // unit vector, made orthonormal with v_axis
+  Vec3 v_axis{0.0, 1.0, 0.0};        // unit vector
+  double particle_mass = 1e-3;       // kg per particle, > 0; ignored if areal_density > 0
+  double areal_density = 0.0;        // kg/m^2; if > 0, particle mass = rho * w * h / (nx * ny)
   Material material{{1000.0, 0.1}, {1000.0, 0.1}, {1000.0, 0.1}};
   ExternalForces forces{};
   PinPreset pins = PinPreset::none;
@@ -69,9 +69,9 @@ constexpr int kSpringFamilies = 6;
 struct ClothModel {
   int nx = 0;
   int ny = 0;
-  double mass = 0.0;      // m, kg per particle
-  double cell_u = 0.0;    // lattice spacing along u, m
-  double cell_v = 0.0;    // lattice spacing along v, m
+  double mass = 0.0;    // m, kg per particle
+  double cell_u = 0.0;  // lattice spacing along u, m
+  double cell_v = 0.0;  // lattice spacing along v, m
   std::array<SpringFamily, kSpringFamilies> springs{};
   ExternalForces forces{};
 

@@ -1,9 +1,9 @@
 #pragma once
 // External forces acting on every particle of a cloth.
 
+#include <optional>
 #include <string>
 #include <string_view>
-#include <optional>
 
 #include "drape/core/types.hpp"
 

@@ -28,11 +28,11 @@ int method_order(Method method);
 // dopri5 adapts its step to the tolerance instead, never above h.
 struct Stepping {
   Method method = Method::rk4;
-  double dt = 1.0 / 600.0;  // s, largest step, > 0
-  bool auto_dt = true;      // keep every step under safety * stable_dt
-  int substeps = 0;         // if > 0: exactly this many steps per frame
-  double safety = 0.8;      // in (0, 1]
-  double tolerance = 1e-6;  // dopri5: mixed absolute/relative error per step (m and m/s)
+  double dt = 1.0 / 600.0;    // s, largest step, > 0
+  bool auto_dt = true;        // keep every step under safety * stable_dt
+  int substeps = 0;           // if > 0: exactly this many steps per frame
+  double safety = 0.8;        // in (0, 1]
+  double tolerance = 1e-6;    // dopri5: mixed absolute/relative error per step (m and m/s)
   int max_substeps = 100000;  // cap on steps per frame: fixed-step methods then take larger
                               // steps (FrameReport::substeps_capped), dopri5 reports divergence
 };

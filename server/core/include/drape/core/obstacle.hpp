@@ -24,12 +24,12 @@ struct ContactParams {
 // A rigid obstacle moving with constant linear velocity. Only the fields of its shape are used.
 struct Obstacle {
   ObstacleShape shape = ObstacleShape::sphere;
-  Vec3 center = Vec3::Zero();          // m; for a plane, a point on the plane
-  Vec3 velocity = Vec3::Zero();        // m/s, the obstacle moves as center + velocity * t
-  double radius = 0.25;                // m, sphere
-  Vec3 half_extents{0.25, 0.25, 0.25}; // m, box half sizes along its local axes
-  Mat3 rotation = Mat3::Identity();    // box: columns are its local axes in world space
-  Vec3 normal{0.0, 1.0, 0.0};          // plane: unit outward normal (the free side)
+  Vec3 center = Vec3::Zero();           // m; for a plane, a point on the plane
+  Vec3 velocity = Vec3::Zero();         // m/s, the obstacle moves as center + velocity * t
+  double radius = 0.25;                 // m, sphere
+  Vec3 half_extents{0.25, 0.25, 0.25};  // m, box half sizes along its local axes
+  Mat3 rotation = Mat3::Identity();     // box: columns are its local axes in world space
+  Vec3 normal{0.0, 1.0, 0.0};           // plane: unit outward normal (the free side)
   ContactParams contact{};
 };
 

@@ -33,23 +33,23 @@ struct Pin {
   Vec3 position = Vec3::Zero();  // m
   Vec3 velocity = Vec3::Zero();  // m/s
   bool grabbed = false;
-  Vec3 target = Vec3::Zero();    // m, for a grab
+  Vec3 target = Vec3::Zero();  // m, for a grab
 };
 constexpr double kGrabTimeConstant = 0.05;  // s
 constexpr double kMaxGrabSpeed = 100.0;     // m/s
 
 // Divergence detection (checked after every step) and its limits.
 struct HealthLimits {
-  double max_speed = 1e3;    // m/s; any particle faster marks the cloth diverged
-  double max_strain = 10.0;  // (L - L0) / L0 of any structural spring, checked once per frame
+  double max_speed = 1e3;       // m/s; any particle faster marks the cloth diverged
+  double max_strain = 10.0;     // (L - L0) / L0 of any structural spring, checked once per frame
   double energy_growth = 0.05;  // undamped, unforced cloths only: relative growth of total
                                 // energy over one frame that counts as divergence
 };
 
 struct ClothHealth {
   bool diverged = false;
-  double time = 0.0;      // s, simulation time at which divergence was detected
-  std::string reason;     // e.g. "non-finite position", "speed 3.1e+03 m/s above 1e+03 m/s"
+  double time = 0.0;         // s, simulation time at which divergence was detected
+  std::string reason;        // e.g. "non-finite position", "speed 3.1e+03 m/s above 1e+03 m/s"
   int divergence_count = 0;  // how many times this cloth diverged since it was made
 };
 
@@ -57,8 +57,8 @@ struct ClothHealth {
 // stepped until a parameter change, an obstacle change, a grab or a pin change wakes it.
 struct SleepSettings {
   bool enabled = true;
-  double speed = 1e-3;   // m/s
-  double duration = 0.5; // s
+  double speed = 1e-3;    // m/s
+  double duration = 0.5;  // s
 };
 
 // Counts of work actually done, for the tests and benchmarks of the skips.
@@ -82,8 +82,8 @@ struct Energy {
 };
 
 struct FrameReport {
-  int substeps = 0;          // steps taken by the busiest cloth
-  double dt = 0.0;           // s, last step size used
+  int substeps = 0;               // steps taken by the busiest cloth
+  double dt = 0.0;                // s, last step size used
   bool substeps_capped = false;   // some cloth needed more than max_substeps steps (see Stepping)
   std::vector<ClothId> diverged;  // cloths found diverged during this frame
 };
@@ -113,7 +113,7 @@ class Simulation {
 
   // --- pins and grabs ---
   void pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity = Vec3::Zero());
-  void pin_at_rest(ClothId id, int particle);  // pin where it is now, at rest
+  void pin_at_rest(ClothId id, int particle);         // pin where it is now, at rest
   void set_pin_preset(ClothId id, PinPreset preset);  // replaces all pins
   void unpin(ClothId id, int particle);
   void unpin_all(ClothId id);
