@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "names.hpp"
+
 namespace drape {
 namespace {
 
@@ -16,28 +18,17 @@ std::pair<Vec3, Vec3> plane_axes(const ClothSpec& spec) {
   return {u, v};
 }
 
+constexpr detail::Named<PinPreset> kPinPresets[] = {
+    {PinPreset::none, "none"},
+    {PinPreset::top_corners, "top_corners"},
+    {PinPreset::top_edge, "top_edge"},
+    {PinPreset::nail, "nail"},
+};
 }  // namespace
 
-std::string_view pin_preset_name(PinPreset preset) {
-  switch (preset) {
-    case PinPreset::none:
-      return "none";
-    case PinPreset::top_corners:
-      return "top_corners";
-    case PinPreset::top_edge:
-      return "top_edge";
-    case PinPreset::nail:
-      return "nail";
-  }
-  return "none";
-}
+std::string_view pin_preset_name(PinPreset preset) { return detail::name_of(kPinPresets, preset); }
 
-std::optional<PinPreset> parse_pin_preset(std::string_view name) {
-  for (PinPreset preset : {PinPreset::none, PinPreset::top_corners, PinPreset::top_edge, PinPreset::nail}) {
-    if (name == pin_preset_name(preset)) return preset;
-  }
-  return std::nullopt;
-}
+std::optional<PinPreset> parse_pin_preset(std::string_view name) { return detail::value_of(kPinPresets, name); }
 
 ClothSpec resolve_lattice(const ClothSpec& spec) {
   if (!(spec.particles_per_metre > 0.0)) return spec;

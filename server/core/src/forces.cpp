@@ -2,26 +2,21 @@
 
 #include <sstream>
 
+#include "names.hpp"
+
 namespace drape {
 
-std::string_view wind_model_name(WindModel model) {
-  switch (model) {
-    case WindModel::none:
-      return "none";
-    case WindModel::viscous:
-      return "viscous";
-    case WindModel::aerodynamic:
-      return "aerodynamic";
-  }
-  return "none";
-}
+namespace {
+constexpr detail::Named<WindModel> kWindModels[] = {
+    {WindModel::none, "none"},
+    {WindModel::viscous, "viscous"},
+    {WindModel::aerodynamic, "aerodynamic"},
+};
+}  // namespace
 
-std::optional<WindModel> parse_wind_model(std::string_view name) {
-  for (WindModel model : {WindModel::none, WindModel::viscous, WindModel::aerodynamic}) {
-    if (name == wind_model_name(model)) return model;
-  }
-  return std::nullopt;
-}
+std::string_view wind_model_name(WindModel model) { return detail::name_of(kWindModels, model); }
+
+std::optional<WindModel> parse_wind_model(std::string_view name) { return detail::value_of(kWindModels, name); }
 
 std::string validate(const ExternalForces& forces) {
   std::ostringstream out;

@@ -3,36 +3,32 @@
 #include <cmath>
 #include <sstream>
 
+#include "names.hpp"
+
 namespace drape {
 
-std::string_view method_name(Method method) {
-  switch (method) {
-    case Method::explicit_euler:
-      return "explicit_euler";
-    case Method::symplectic_euler:
-      return "symplectic_euler";
-    case Method::velocity_verlet:
-      return "velocity_verlet";
-    case Method::rk4:
-      return "rk4";
-    case Method::dopri5:
-      return "dopri5";
-  }
-  return "rk4";
-}
+namespace {
+constexpr detail::Named<Method> kMethods[] = {
+    {Method::explicit_euler, "explicit_euler"},
+    {Method::symplectic_euler, "symplectic_euler"},
+    {Method::velocity_verlet, "velocity_verlet"},
+    {Method::rk4, "rk4"},
+    {Method::dopri5, "dopri5"},
+};
+}  // namespace
+
+std::string_view method_name(Method method) { return detail::name_of(kMethods, method); }
 
 const std::vector<Method>& all_methods() {
-  static const std::vector<Method> methods = {Method::explicit_euler, Method::symplectic_euler, Method::velocity_verlet,
-                                              Method::rk4, Method::dopri5};
+  static const std::vector<Method> methods = [] {
+    std::vector<Method> out;
+    for (const auto& entry : kMethods) out.push_back(entry.value);
+    return out;
+  }();
   return methods;
 }
 
-std::optional<Method> parse_method(std::string_view name) {
-  for (Method method : all_methods()) {
-    if (name == method_name(method)) return method;
-  }
-  return std::nullopt;
-}
+std::optional<Method> parse_method(std::string_view name) { return detail::value_of(kMethods, name); }
 
 int method_order(Method method) {
   switch (method) {

@@ -4,26 +4,21 @@
 #include <limits>
 #include <sstream>
 
+#include "names.hpp"
+
 namespace drape {
 
-std::string_view obstacle_shape_name(ObstacleShape shape) {
-  switch (shape) {
-    case ObstacleShape::sphere:
-      return "sphere";
-    case ObstacleShape::box:
-      return "box";
-    case ObstacleShape::plane:
-      return "plane";
-  }
-  return "sphere";
-}
+namespace {
+constexpr detail::Named<ObstacleShape> kShapes[] = {
+    {ObstacleShape::sphere, "sphere"},
+    {ObstacleShape::box, "box"},
+    {ObstacleShape::plane, "plane"},
+};
+}  // namespace
 
-std::optional<ObstacleShape> parse_obstacle_shape(std::string_view name) {
-  for (ObstacleShape shape : {ObstacleShape::sphere, ObstacleShape::box, ObstacleShape::plane}) {
-    if (name == obstacle_shape_name(shape)) return shape;
-  }
-  return std::nullopt;
-}
+std::string_view obstacle_shape_name(ObstacleShape shape) { return detail::name_of(kShapes, shape); }
+
+std::optional<ObstacleShape> parse_obstacle_shape(std::string_view name) { return detail::value_of(kShapes, name); }
 
 std::string validate(const Obstacle& o) {
   std::ostringstream out;
