@@ -20,8 +20,23 @@ include(cmake/DrapeOptions.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(websocketpp REQUIRED)
+
+# Standalone Asio has no CMake package: a header-only target with its required definition.
+find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED)
+add_library(drape_asio INTERFACE)
+add_library(drape::asio ALIAS drape_asio)
+target_include_directories(drape_asio SYSTEM INTERFACE ${ASIO_INCLUDE_DIR})
+target_compile_definitions(drape_asio INTERFACE ASIO_STANDALONE)
+target_link_libraries(drape_asio INTERFACE Threads::Threads)
+
+# Where `drape serve` finds the viewer's files and the scenes unless told otherwise.
+set(DRAPE_WEB_DIR "${PROJECT_SOURCE_DIR}/web" CACHE PATH "Default directory of the viewer's files")
+set(DRAPE_SCENE_DIR "${PROJECT_SOURCE_DIR}/protocol/scenes" CACHE PATH "Default directory of scene files")
 
 add_subdirectory(server/core)
+add_subdirectory(server/net)
 add_subdirectory(server/app)
 
 if(DRAPE_BUILD_TESTS)

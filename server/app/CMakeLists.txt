@@ -1,9 +1,12 @@
-# Runtime support shared by the command-line tool, the tests and the benchmarks.
-add_library(drape_runtime thread_pool.cpp)
+# Runtime support shared by the command-line tool, the tests and the benchmarks: threads, the
+# served world and its simulation thread.
+add_library(drape_runtime thread_pool.cpp served_world.cpp sim_service.cpp)
 target_include_directories(drape_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(drape_runtime PUBLIC drape::core Threads::Threads)
+target_link_libraries(drape_runtime PUBLIC drape::core drape_protocol Threads::Threads)
 drape_target_defaults(drape_runtime)
 
-add_executable(drape main.cpp run_command.cpp)
-target_link_libraries(drape PRIVATE drape_runtime CLI11::CLI11)
+add_executable(drape main.cpp run_command.cpp serve_command.cpp)
+target_link_libraries(drape PRIVATE drape_runtime drape_ws CLI11::CLI11)
+target_compile_definitions(drape PRIVATE DRAPE_WEB_DIR="${DRAPE_WEB_DIR}" DRAPE_SCENE_DIR="${DRAPE_SCENE_DIR}"
+                                         DRAPE_VERSION="${PROJECT_VERSION}")
 drape_target_defaults(drape)

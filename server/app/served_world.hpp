@@ -1,0 +1,122 @@
+#pragma once
+// The world a server serves: the simulation plus what the protocol adds to it (cloth names,
+// the pause state, snapshots, the frame index), changed only by checked commands.
+//
+// No threads, clocks or sockets: the server's simulation thread owns one ServedWorld and calls
+// it between frames, `drape run` drives one headless, and the tests call it directly.
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drape/core/simulation.hpp"
+#include "message_check.hpp"
+#include "world_json.hpp"
+
+namespace drape {
+
+struct WorldLimits {
+  long max_particles = 1L << 20;  // over all cloths together
+  std::string scene_dir;          // scenes load_scene can name; empty: none
+};
+
+// What applying a command did.
+struct Applied {
+  std::optional<protocol::ProtocolError> error;  // set if nothing was changed
+  nlohmann::json reply = nlohmann::json::object();  // extra reply fields ("cloth", "state", ...)
+  bool changed = false;                              // the state message changed
+};
+
+// One cloth's share of a frame.
+struct ClothFrame {
+  ClothId id = 0;
+  const Field3* positions = nullptr;
+  std::uint32_t flags = 0;  // protocol::kFlag*
+};
+
+class ServedWorld {
+ public:
+  explicit ServedWorld(WorldLimits limits);
+
+  // A scene checked by protocol::check_object(scene_def()); replaces the world on success.
+  std::optional<protocol::ProtocolError> load_scene(const nlohmann::json& scene, const std::string& name = "");
+  // Reads, checks and loads a scene file.
+  std::optional<protocol::ProtocolError> load_scene_file(const std::string& path);
+
+  // Applies a checked command (any type but subscribe) between frames.
+  Applied apply(const protocol::Command& command);
+
+  // Whether the clock runs this frame: not paused, or steps left of a `step` command.
+  bool running() const { return !m_paused || m_steps_left > 0; }
+  bool paused() const { return m_paused; }
+
+  // Advances one frame of 1 / rate seconds. Cloths that diverge are put back to their last
+  // good state and the world pauses; their ids are returned.
+  std::vector<ClothId> advance(double frame_duration);
+  // Starts a new frame without advancing (after a change while paused).
+  void next_frame_index() { ++m_frame; }
+
+  // The frame index: 0 for the world as loaded, +1 for every frame published since.
+  std::uint32_t frame() const { return m_frame; }
+  // Cloths whose positions changed in the last frame (asleep cloths are left out).
+  const std::vector<ClothFrame>& frame_cloths() const { return m_frame_cloths; }
+  // Every cloth, for a frame after a change.
+  void mark_all_moved();
+
+  // Threads for the simulation (kept across scene loads); nullptr: the calling thread only.
+  void set_executor(Executor* executor);
+
+  Simulation& simulation() { return *m_sim; }
+  const Simulation& simulation() const { return *m_sim; }
+  const FrameReport& last_report() const { return m_last_report; }
+  long particle_count() const;
+  const std::string& scene_name() const { return m_scene_name; }
+
+  // Messages of the current state (PROTOCOL.md, "state" and "topology").
+  nlohmann::json state_json() const;
+  // Topologies that changed since the last call (new cloths, new grid sizes), and ids of
+  // cloths removed since then.
+  struct TopologyChanges {
+    std::vector<std::pair<ClothId, std::string>> changed;  // id, topology message
+    std::vector<ClothId> removed;
+  };
+  TopologyChanges take_topology_changes();
+
+  std::vector<std::string> scene_names() const;
+
+ private:
+  std::optional<protocol::ProtocolError> load_named_scene(const std::string& name);
+  Applied set_parameters(const protocol::Command& command);
+  Applied reset(const protocol::Command& command);
+  Applied add_cloth(const protocol::Command& command);
+  Applied pin_command(const protocol::Command& command);
+  Applied snapshot(const protocol::Command& command);
+  Applied restore(const protocol::Command& command);
+  Applied obstacle_command(const protocol::Command& command);
+
+  struct SavedWorld {
+    std::shared_ptr<const Simulation::Snapshot> snapshot;
+    std::map<ClothId, protocol::ClothLabel> labels;
+    std::string scene_name;
+  };
+
+  WorldLimits m_limits;
+  Executor* m_executor = nullptr;
+  std::unique_ptr<Simulation> m_sim;
+  std::map<ClothId, protocol::ClothLabel> m_labels;
+  std::string m_scene_name;
+  bool m_paused = false;
+  int m_steps_left = 0;
+  std::uint32_t m_frame = 0;
+  FrameReport m_last_report;
+  std::vector<ClothFrame> m_frame_cloths;
+  bool m_publish_all = true;  // the next frame carries every cloth, asleep or not
+  std::map<std::string, SavedWorld> m_snapshots;
+  std::map<ClothId, std::pair<int, int>> m_sent_topology;  // nx, ny clients were last told
+};
+
+constexpr std::size_t kMaxSnapshots = 16;
+
+}  // namespace drape

@@ -1,0 +1,307 @@
+#include "sim_service.hpp"
+
+#include <ctime>
+
+#include "frame_codec.hpp"
+
+namespace drape {
+namespace {
+
+using nlohmann::json;
+
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+std::string reply_text(const json& id, const std::string& type, std::uint32_t frame, const Applied& applied) {
+  json reply{{"type", "reply"}, {"id", id}, {"command", type}};
+  if (applied.error) {
+    reply["ok"] = false;
+    reply["code"] = applied.error->code;
+    reply["message"] = applied.error->message;
+    if (!applied.error->field.empty()) reply["field"] = applied.error->field;
+  } else {
+    reply["ok"] = true;
+    reply["frame"] = frame;
+    for (const auto& [key, value] : applied.reply.items()) reply[key] = value;
+  }
+  return reply.dump();
+}
+
+}  // namespace
+
+SimService::SimService(ServedWorld& world, ServiceOptions options, net::ServerOutput& output)
+    : m_world(world), m_options(options), m_output(output) {}
+
+SimService::~SimService() { stop(); }
+
+void SimService::start() {
+  m_started = Clock::now();
+  m_window = Window{m_started};
+  publish_world();
+  m_world.mark_all_moved();
+  publish_frame();
+  m_thread = std::thread([this] { run(); });
+}
+
+void SimService::stop() {
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_stop = true;
+  }
+  m_wake.notify_all();
+  if (m_thread.joinable()) m_thread.join();
+}
+
+bool SimService::submit(net::ClientId client, protocol::Command command) {
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    std::size_t& queued = m_queued_per_client[client];
+    if (queued >= m_options.max_queued_per_client) return false;
+    ++queued;
+    m_queue.push_back({client, std::move(command)});
+  }
+  m_wake.notify_one();
+  return true;
+}
+
+void SimService::set_audience(const net::Audience& audience, bool refresh) {
+  std::lock_guard<std::mutex> lock(m_mutex);
+  m_audience = audience;
+  m_refresh = m_refresh || refresh;
+}
+
+std::string SimService::health_json() {
+  std::lock_guard<std::mutex> lock(m_mutex);
+  json health = m_health;
+  health["uptime"] = std::chrono::duration<double>(Clock::now() - m_started).count();
+  health["clients"] = m_audience.clients;
+  return health.dump();
+}
+
+void SimService::run() {
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / m_options.rate));
+  Clock::time_point t0 = Clock::now();  // the schedule's anchor: frame k is due at t0 + k period
+  std::uint64_t k = 0;
+  bool was_running = m_world.running();
+  Clock::time_point next_stats = t0;
+  for (;;) {
+    // Wait for the next frame's due time, applying commands as they arrive.
+    bool changed = false;
+    bool refresh = false;
+    {
+      std::unique_lock<std::mutex> lock(m_mutex);
+      for (;;) {
+        if (m_stop) return;
+        if (!m_queue.empty()) {
+          lock.unlock();
+          changed = apply_queued() || changed;
+          lock.lock();
+          continue;
+        }
+        const Clock::time_point now = Clock::now();
+        if (now >= next_stats) {
+          lock.unlock();
+          publish_stats(now);
+          next_stats = now + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(m_options.stats_interval));
+          lock.lock();
+          continue;
+        }
+        const bool running = m_world.running();
+        if (running && !was_running) t0 = now, k = 0;  // the clock restarts
+        was_running = running;
+        if (m_refresh) {  // the next frame carries every cloth
+          m_refresh = false;
+          refresh = true;
+          m_world.mark_all_moved();
+        }
+        const Clock::time_point due = t0 + period * static_cast<long>(k + 1);
+        if (!running && (changed || refresh)) break;  // publish at once
+        if (running && now >= due) break;
+        m_wake.wait_until(lock, running ? std::min(due, next_stats) : next_stats);
+      }
+    }
+
+    if (!m_world.running()) {
+      if (changed) {
+        publish_world();
+        m_world.next_frame_index();
+        m_world.mark_all_moved();
+      }
+      publish_frame();
+      continue;
+    }
+    if (changed) publish_world();
+    const Clock::time_point begin = Clock::now();
+    const std::vector<ClothId> diverged = m_world.advance(1.0 / m_options.rate);
+    const Clock::time_point end = Clock::now();
+    ++k;
+    ++m_frames_advanced;
+    m_window.frames += 1;
+    m_window.sim_time += 1.0 / m_options.rate;
+    m_window.step_seconds += std::chrono::duration<double>(end - begin).count();
+    m_window.max_substeps = std::max(m_window.max_substeps, m_world.last_report().substeps);
+    publish_frame();
+    if (!diverged.empty()) report_divergence(diverged);
+    if (!m_world.running()) publish_world();  // a step command finished, or a divergence paused it
+    if (end > t0 + period * static_cast<long>(k + 1)) {
+      ++m_overruns;
+      t0 = end - period * static_cast<long>(k);
+    }
+  }
+}
+
+bool SimService::apply_queued() {
+  std::deque<Queued> batch;
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    batch.swap(m_queue);
+    for (const Queued& q : batch)
+      if (--m_queued_per_client[q.client] == 0) m_queued_per_client.erase(q.client);
+  }
+  bool changed = false;
+  for (Queued& q : batch) {
+    Applied applied;
+    try {
+      applied = m_world.apply(q.command);
+    } catch (const std::exception& e) {
+      // Commands are checked before they get here; this is a defect, reported, not a crash.
+      applied.error = protocol::ProtocolError{protocol::code::internal, std::string("internal error: ") + e.what(), ""};
+    }
+    if (applied.changed) m_world.mark_all_moved();
+    changed = changed || applied.changed;
+    if (!q.command.id.is_null() || applied.error)
+      m_output.reply(q.client, reply_text(q.command.id, q.command.type(), m_world.frame() + 1, applied));
+  }
+  return changed;
+}
+
+void SimService::publish_world() {
+  net::WorldUpdate update;
+  update.state = m_world.state_json().dump();
+  ServedWorld::TopologyChanges topology = m_world.take_topology_changes();
+  update.topologies = std::move(topology.changed);
+  update.removed = std::move(topology.removed);
+  m_output.world_changed(std::move(update));
+}
+
+void SimService::publish_frame() {
+  net::Audience audience;
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    audience = m_audience;
+  }
+  if (m_world.frame_cloths().empty()) return;
+  auto frames = std::make_shared<net::FrameSet>();
+  frames->frame = m_world.frame();
+  const Simulation& sim = m_world.simulation();
+  // Nobody listening: nothing is encoded (a joiner's refresh sends every cloth).
+  for (const ClothFrame& cloth : m_world.frame_cloths()) {
+    protocol::FrameHeader header;
+    header.version = protocol::kVersion;
+    header.frame = m_world.frame();
+    header.cloth = static_cast<std::uint32_t>(cloth.id);
+    header.time = sim.time();
+    header.flags = cloth.flags;
+    if (audience.wants_f32) {
+      header.encoding = protocol::Encoding::f32;
+      frames->f32.emplace_back(cloth.id, std::string());
+      protocol::encode_frame(header, *cloth.positions, frames->f32.back().second);
+    }
+    if (audience.wants_q16) {
+      header.encoding = protocol::Encoding::q16;
+      frames->q16.emplace_back(cloth.id, std::string());
+      protocol::encode_frame(header, *cloth.positions, frames->q16.back().second);
+    }
+  }
+  if (!frames->f32.empty() || !frames->q16.empty()) m_output.frames(std::move(frames));
+}
+
+void SimService::report_divergence(const std::vector<ClothId>& ids) {
+  const Simulation& sim = m_world.simulation();
+  for (ClothId id : ids) {
+    ++m_divergences;
+    const ClothHealth& health = sim.health(id);
+    json event{{"type", "event"},
+               {"event", "diverged"},
+               {"cloth", id},
+               {"frame", m_world.frame()},
+               {"time", health.time},
+               {"count", health.divergence_count},
+               {"message", "cloth " + std::to_string(id) + " diverged (" + health.reason +
+                               "); it was put back to its last good frame and the simulation paused"}};
+    m_output.broadcast(event.dump());
+  }
+}
+
+void SimService::publish_stats(Clock::time_point now) {
+  const Simulation& sim = m_world.simulation();
+  const double wall = std::chrono::duration<double>(now - m_window.start).count();
+  const double frame_duration = 1.0 / m_options.rate;
+  json cloths = json::array();
+  bool any_diverged = false;
+  for (ClothId id : sim.cloth_ids()) {
+    const Energy e = sim.energy(id);
+    const ClothHealth& health = sim.health(id);
+    any_diverged = any_diverged || health.divergence_count > 0;
+    const int substeps = sim.substeps_for(id, frame_duration);
+    cloths.push_back({{"id", id},
+                      {"particles", sim.model(id).particle_count()},
+                      {"substeps", substeps},
+                      {"dt", frame_duration / substeps},
+                      {"stable_dt", sim.stability(id).stable_dt},
+                      {"energy",
+                       {{"kinetic", e.kinetic}, {"elastic", e.elastic}, {"gravity", e.gravity}, {"total", e.total()}}},
+                      {"max_strain", sim.max_strain(id)},
+                      {"asleep", sim.asleep(id)},
+                      {"divergence_count", health.divergence_count}});
+  }
+  net::Audience audience;
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    audience = m_audience;
+  }
+  const double frames = static_cast<double>(m_window.frames);
+  json stats{{"type", "stats"},
+             {"frame", m_world.frame()},
+             {"time", sim.time()},
+             {"paused", m_world.paused()},
+             {"rate", m_options.rate},
+             {"fps", wall > 0 ? frames / wall : 0.0},
+             {"realtime_factor", wall > 0 ? m_window.sim_time / wall : 0.0},
+             {"step_ms", frames > 0 ? 1e3 * m_window.step_seconds / frames : 0.0},
+             {"substeps", m_window.max_substeps},
+             {"overruns", m_overruns},
+             {"particles", m_world.particle_count()},
+             {"clients", audience.clients},
+             {"lagging_clients", audience.lagging},
+             {"divergences", m_divergences},
+             {"cpu", {{"sim_thread", thread_cpu_seconds()}, {"process", process_cpu_seconds()}}},
+             {"cloths", std::move(cloths)}};
+  m_output.broadcast(stats.dump());
+  json health{{"status", "ok"},
+              {"frame", m_world.frame()},
+              {"time", sim.time()},
+              {"fps", stats["fps"]},
+              {"realtime_factor", stats["realtime_factor"]},
+              {"paused", m_world.paused()},
+              {"particles", m_world.particle_count()},
+              {"overruns", m_overruns},
+              {"divergences", m_divergences},
+              {"diverged", any_diverged}};
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_health = std::move(health);
+  }
+  m_window = Window{now};
+}
+
+}  // namespace drape

@@ -1,0 +1,235 @@
+#include "world_json.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "drape/core/material.hpp"
+
+namespace drape::protocol {
+namespace {
+
+Vec3 vec3_of(const json& v) { return Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>()); }
+
+template <typename T>
+void read(const json& fields, const char* name, T& out) {
+  if (auto it = fields.find(name); it != fields.end()) out = it->get<T>();
+}
+void read_vec(const json& fields, const char* name, Vec3& out) {
+  if (auto it = fields.find(name); it != fields.end()) out = vec3_of(*it);
+}
+
+void apply_spring(const json& fields, const char* name, SpringCoefficients& spring, ClothLabel& label) {
+  const auto it = fields.find(name);
+  if (it == fields.end()) return;
+  read(*it, "stiffness", spring.stiffness);
+  read(*it, "damping", spring.damping);
+  label.material = "custom";
+}
+
+json spring_json(const SpringCoefficients& s) { return {{"stiffness", s.stiffness}, {"damping", s.damping}}; }
+
+}  // namespace
+
+json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
+  apply_spring(fields, "structural", spec.material.structural, label);
+  apply_spring(fields, "shear", spec.material.shear, label);
+  apply_spring(fields, "flex", spec.material.flex, label);
+  if (fields.contains("particle_mass")) {
+    spec.particle_mass = fields["particle_mass"].get<double>();
+    spec.areal_density = 0.0;
+  }
+  read_vec(fields, "gravity", spec.forces.gravity);
+  read(fields, "damping", spec.forces.damping);
+  if (auto it = fields.find("wind"); it != fields.end()) {
+    if (it->contains("model")) spec.forces.wind.model = *parse_wind_model((*it)["model"].get<std::string>());
+    read_vec(*it, "velocity", spec.forces.wind.velocity);
+    read(*it, "coefficient", spec.forces.wind.coefficient);
+  }
+}
+
+void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label) {
+  read(fields, "name", label.name);
+  read(fields, "width", spec.width);
+  read(fields, "height", spec.height);
+  if (fields.contains("nx") || fields.contains("ny")) spec.particles_per_metre = 0.0;
+  read(fields, "nx", spec.nx);
+  read(fields, "ny", spec.ny);
+  read(fields, "particles_per_metre", spec.particles_per_metre);
+  read_vec(fields, "origin", spec.origin);
+  read_vec(fields, "u_axis", spec.u_axis);
+  read_vec(fields, "v_axis", spec.v_axis);
+  if (auto it = fields.find("material"); it != fields.end()) {
+    spec.material = *material_preset(it->get<std::string>());
+    label.material = it->get<std::string>();
+  }
+  if (auto it = fields.find("pins"); it != fields.end()) spec.pins = *parse_pin_preset(it->get<std::string>());
+  apply_parameters(fields, spec, label);
+  read(fields, "areal_density", spec.areal_density);
+}
+
+void apply_integrator(const json& fields, Stepping& stepping) {
+  if (auto it = fields.find("method"); it != fields.end()) stepping.method = *parse_method(it->get<std::string>());
+  read(fields, "dt", stepping.dt);
+  read(fields, "auto_dt", stepping.auto_dt);
+  if (auto it = fields.find("substeps"); it != fields.end())
+    stepping.substeps = it->is_string() ? 0 : it->get<int>();
+  read(fields, "safety", stepping.safety);
+  read(fields, "tolerance", stepping.tolerance);
+  read(fields, "max_substeps", stepping.max_substeps);
+}
+
+void apply_obstacle_fields(const json& fields, Obstacle& obstacle) {
+  if (auto it = fields.find("shape"); it != fields.end()) obstacle.shape = *parse_obstacle_shape(it->get<std::string>());
+  read_vec(fields, "center", obstacle.center);
+  read_vec(fields, "velocity", obstacle.velocity);
+  read(fields, "radius", obstacle.radius);
+  read_vec(fields, "half_extents", obstacle.half_extents);
+  if (auto it = fields.find("orientation"); it != fields.end()) {
+    const json& q = *it;
+    obstacle.rotation =
+        rotation_from_quaternion(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  }
+  if (auto it = fields.find("normal"); it != fields.end()) obstacle.normal = vec3_of(*it).normalized();
+  read(fields, "static_friction", obstacle.contact.static_friction);
+  read(fields, "kinetic_friction", obstacle.contact.kinetic_friction);
+  read(fields, "restitution", obstacle.contact.restitution);
+  read(fields, "relaxation", obstacle.contact.relaxation);
+}
+
+Mat3 rotation_from_quaternion(double x, double y, double z, double w) {
+  // Unit quaternion q = (x, y, z, w); R = I + 2 w [v]x + 2 [v]x^2 with v = (x, y, z).
+  const double s = 1.0 / std::sqrt(x * x + y * y + z * z + w * w);
+  x *= s, y *= s, z *= s, w *= s;
+  Mat3 r;
+  r << 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),  //
+      2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),   //
+      2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y);
+  return r;
+}
+
+std::array<double, 4> quaternion_from_rotation(const Mat3& r) {
+  // Shepperd's method: divide by the largest of 4w^2, 4x^2, 4y^2, 4z^2 for accuracy.
+  const double trace = r(0, 0) + r(1, 1) + r(2, 2);
+  double x, y, z, w;
+  if (trace > 0) {
+    const double s = 2 * std::sqrt(1 + trace);
+    w = s / 4, x = (r(2, 1) - r(1, 2)) / s, y = (r(0, 2) - r(2, 0)) / s, z = (r(1, 0) - r(0, 1)) / s;
+  } else if (r(0, 0) > r(1, 1) && r(0, 0) > r(2, 2)) {
+    const double s = 2 * std::sqrt(1 + r(0, 0) - r(1, 1) - r(2, 2));
+    w = (r(2, 1) - r(1, 2)) / s, x = s / 4, y = (r(0, 1) + r(1, 0)) / s, z = (r(0, 2) + r(2, 0)) / s;
+  } else if (r(1, 1) > r(2, 2)) {
+    const double s = 2 * std::sqrt(1 + r(1, 1) - r(0, 0) - r(2, 2));
+    w = (r(0, 2) - r(2, 0)) / s, x = (r(0, 1) + r(1, 0)) / s, y = s / 4, z = (r(1, 2) + r(2, 1)) / s;
+  } else {
+    const double s = 2 * std::sqrt(1 + r(2, 2) - r(0, 0) - r(1, 1));
+    w = (r(1, 0) - r(0, 1)) / s, x = (r(0, 2) + r(2, 0)) / s, y = (r(1, 2) + r(2, 1)) / s, z = s / 4;
+  }
+  return {x, y, z, w};
+}
+
+json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
+  const ClothSpec& spec = sim.spec(id);
+  const ClothHealth& health = sim.health(id);
+  json pinned = json::array();
+  for (const Pin& pin : sim.pins(id)) {
+    json p{{"particle", pin.particle}, {"position", vec_json(pin.position)}, {"velocity", vec_json(pin.velocity)}};
+    if (pin.grabbed) p["target"] = vec_json(pin.target);
+    pinned.push_back(std::move(p));
+  }
+  json out{{"id", id},
+           {"name", label.name},
+           {"material", label.material},
+           {"width", spec.width},
+           {"height", spec.height},
+           {"nx", spec.nx},
+           {"ny", spec.ny},
+           {"origin", vec_json(spec.origin)},
+           {"u_axis", vec_json(spec.u_axis)},
+           {"v_axis", vec_json(spec.v_axis)},
+           {"particle_mass", sim.model(id).mass},
+           {"structural", spring_json(spec.material.structural)},
+           {"shear", spring_json(spec.material.shear)},
+           {"flex", spring_json(spec.material.flex)},
+           {"gravity", vec_json(spec.forces.gravity)},
+           {"damping", spec.forces.damping},
+           {"wind",
+            {{"model", wind_model_name(spec.forces.wind.model)},
+             {"velocity", vec_json(spec.forces.wind.velocity)},
+             {"coefficient", spec.forces.wind.coefficient}}},
+           {"pins", pin_preset_name(spec.pins)},
+           {"pinned", std::move(pinned)},
+           {"asleep", sim.asleep(id)},
+           {"diverged", health.diverged},
+           {"divergence_count", health.divergence_count}};
+  if (spec.areal_density > 0) out["areal_density"] = spec.areal_density;
+  return out;
+}
+
+json obstacle_json(const Simulation& sim, ObstacleId id) {
+  const Obstacle& o = sim.obstacle(id);
+  json out{{"id", id},
+           {"shape", obstacle_shape_name(o.shape)},
+           {"center", vec_json(o.center)},
+           {"velocity", vec_json(o.velocity)},
+           {"static_friction", o.contact.static_friction},
+           {"kinetic_friction", o.contact.kinetic_friction},
+           {"restitution", o.contact.restitution},
+           {"relaxation", o.contact.relaxation}};
+  switch (o.shape) {
+    case ObstacleShape::sphere:
+      out["radius"] = o.radius;
+      break;
+    case ObstacleShape::box: {
+      out["half_extents"] = vec_json(o.half_extents);
+      const std::array<double, 4> q = quaternion_from_rotation(o.rotation);
+      out["orientation"] = json::array({q[0], q[1], q[2], q[3]});
+      break;
+    }
+    case ObstacleShape::plane:
+      out["normal"] = vec_json(o.normal);
+      break;
+  }
+  return out;
+}
+
+json integrator_json(const Stepping& s) {
+  return {{"method", method_name(s.method)},
+          {"dt", s.dt},
+          {"auto_dt", s.auto_dt},
+          {"substeps", s.substeps > 0 ? json(s.substeps) : json("auto")},
+          {"safety", s.safety},
+          {"tolerance", s.tolerance},
+          {"max_substeps", s.max_substeps}};
+}
+
+std::string topology_message(ClothId id, int nx, int ny) {
+  std::string out;
+  out.reserve(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * 40 + 128);
+  out += "{\"type\":\"topology\",\"cloth\":" + std::to_string(id) + ",\"nx\":" + std::to_string(nx) +
+         ",\"ny\":" + std::to_string(ny) + ",\"triangles\":[";
+  char buf[64];
+  bool first = true;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      const int n = std::snprintf(buf, sizeof buf, "%s%d,%d,%d,%d,%d,%d", first ? "" : ",", a, b, d, a, d, c);
+      out.append(buf, static_cast<std::size_t>(n));
+      first = false;
+    }
+  out += "],\"uvs\":[";
+  first = true;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double u = nx > 1 ? static_cast<double>(i) / (nx - 1) : 0.0;
+      const double v = ny > 1 ? static_cast<double>(j) / (ny - 1) : 0.0;
+      const int n = std::snprintf(buf, sizeof buf, "%s%.6g,%.6g", first ? "" : ",", u, v);
+      out.append(buf, static_cast<std::size_t>(n));
+      first = false;
+    }
+  out += "]}";
+  return out;
+}
+
+}  // namespace drape::protocol

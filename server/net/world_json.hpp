@@ -1,0 +1,52 @@
+#pragma once
+// The world in the protocol's JSON: checked command fields applied to the core's parameter
+// structs, and the core's state written out as state, topology and stats messages.
+//
+// Field names are those of protocol_schema.hpp, so a cloth or obstacle object taken from a
+// state message can be sent back in a command. Every apply_* function takes a body that
+// check_object() accepted and reads only the fields present; it never throws on such input.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "drape/core/simulation.hpp"
+
+namespace drape::protocol {
+
+using nlohmann::json;
+
+// What the server knows of a cloth beyond its ClothSpec.
+struct ClothLabel {
+  std::string name;                // "" if none was given
+  std::string material = "custom";  // the preset last applied, or "custom" after explicit springs
+};
+
+// set_params fields onto the current parameters.
+void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label);
+// cloth fields (geometry, parameters, material preset, pins, name) onto a spec. A material
+// preset applies before explicit spring fields; particle_mass clears areal_density, nx or ny
+// clears particles_per_metre.
+void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label);
+// integrator fields onto the stepping settings.
+void apply_integrator(const json& fields, Stepping& stepping);
+// obstacle fields onto an obstacle.
+void apply_obstacle_fields(const json& fields, Obstacle& obstacle);
+
+// A box rotation from a quaternion [x, y, z, w] (any non-zero length) and back.
+Mat3 rotation_from_quaternion(double x, double y, double z, double w);
+std::array<double, 4> quaternion_from_rotation(const Mat3& r);
+
+json vec_json(const Vec3& v);
+json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label);
+json obstacle_json(const Simulation& sim, ObstacleId id);
+json integrator_json(const Stepping& stepping);
+
+// The topology message of a cloth: grid size, triangle indices and UVs. Cell (i, j) with
+// a = j nx + i, b = a + 1, c = a + nx, d = c + 1 gives triangles (a, b, d) and (a, d, c),
+// counter-clockwise seen from the side u_axis x v_axis points to; particle (i, j) has UV
+// (i / (nx - 1), j / (ny - 1)), 0 along a direction of one particle. Written straight to text:
+// a 256 x 256 cloth has 390,150 indices.
+std::string topology_message(ClothId id, int nx, int ny);
+
+}  // namespace drape::protocol
