@@ -61,7 +61,7 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
   long total = 0;
   const json cloths = scene.value("cloths", json::array());
   for (std::size_t k = 0; k < cloths.size(); ++k) {
-    ClothSpec spec;
+    ClothSpec spec = protocol::new_cloth_spec();
     protocol::ClothLabel label;
     protocol::apply_cloth_fields(cloths[k], spec, label);
     const std::string where = "cloths[" + std::to_string(k) + "]";
@@ -80,6 +80,9 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
     sim->add_obstacle(o);
   }
   sim->set_stepping(stepping);
+  SleepSettings sleep;
+  sleep.enabled = scene.value("sleep", true);
+  sim->set_sleep(sleep);
   sim->set_executor(m_executor);
   m_sim = std::move(sim);
   m_labels = std::move(labels);
@@ -252,7 +255,7 @@ Applied ServedWorld::reset(const protocol::Command& command) {
 }
 
 Applied ServedWorld::add_cloth(const protocol::Command& command) {
-  ClothSpec spec;
+  ClothSpec spec = protocol::new_cloth_spec();
   protocol::ClothLabel label;
   protocol::apply_cloth_fields(command.body, spec, label);
   if (auto e = spec_error(spec, "")) {
@@ -446,6 +449,7 @@ json ServedWorld::state_json() const {
           {"obstacles", std::move(obstacles)},
           {"snapshots", std::move(snapshots)},
           {"scenes", scene_names()},
+          {"sleep", sim.sleep_settings().enabled},
           {"max_particles", m_limits.max_particles}};
 }
 

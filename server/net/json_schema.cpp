@@ -1,6 +1,7 @@
 #include "json_schema.hpp"
 
 #include <cmath>
+#include <iomanip>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -12,7 +13,7 @@ using nlohmann::json;
 
 std::string describe(double x) {
   std::ostringstream out;
-  out << x;
+  out << std::setprecision(10) << x;
   return out.str();
 }
 

@@ -1,6 +1,7 @@
 #include "message_check.hpp"
 
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 namespace drape::protocol {
@@ -12,7 +13,7 @@ std::string join(const std::string& path, const std::string& name) { return path
 
 std::string describe(double x) {
   std::ostringstream out;
-  out << x;
+  out << std::setprecision(10) << x;
   return out.str();
 }
 

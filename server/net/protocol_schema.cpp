@@ -147,7 +147,7 @@ std::vector<Field> geometry_fields() {
           vec3("v_axis", "", "direction of the lattice's j axis, not parallel to u_axis", 1e3, "[0, 1, 0]"),
           positive("areal_density", "kg/m^2", "if given, particle mass = density * width * height / (nx * ny)", 1e3),
           choice("material", "material preset; explicit structural/shear/flex values override it",
-                 material_preset_names()),
+                 material_preset_names(), "canvas"),
           choice("pins", "pin layout: the top edge is row j = ny - 1", pin_preset_names(), "none")};
 }
 
@@ -220,6 +220,7 @@ const ObjectDef& scene_fields_def() {
       "A whole world: cloths, obstacles and integrator. Scene files under protocol/scenes/ use this format.",
       {text("name", "scene name", 64), text("description", "one line for the scene picker", 500),
        integer("version", "scene format version", 1, 1, "1"), boolean("paused", "start paused", "false"),
+       boolean("sleep", "let cloths at rest sleep (skip their steps until something changes)", "true"),
        object("integrator", integrator_fields_def(), "time stepping"),
        object("cloths", cloth_fields_def(), "the cloths, given ids 0, 1, ... in order", Kind::object_array),
        object("obstacles", obstacle_fields_def(), "the obstacles, given ids 0, 1, ... in order",

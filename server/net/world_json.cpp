@@ -30,6 +30,12 @@ json spring_json(const SpringCoefficients& s) { return {{"stiffness", s.stiffnes
 
 }  // namespace
 
+ClothSpec new_cloth_spec() {
+  ClothSpec spec;
+  spec.material = *material_preset("canvas");
+  return spec;
+}
+
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {

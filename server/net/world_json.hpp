@@ -19,8 +19,12 @@ using nlohmann::json;
 // What the server knows of a cloth beyond its ClothSpec.
 struct ClothLabel {
   std::string name;                // "" if none was given
-  std::string material = "custom";  // the preset last applied, or "custom" after explicit springs
+  std::string material = "canvas";  // the preset last applied, or "custom" after explicit springs
 };
+
+// The spec a new cloth starts from before its fields apply: ClothSpec's defaults with the
+// canvas material.
+ClothSpec new_cloth_spec();
 
 // set_params fields onto the current parameters.
 void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label);

@@ -1,0 +1,1 @@
+# Test and benchmark support: a WebSocket client for driving a server.
