@@ -2,79 +2,182 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 
-#include "drape/core/scenes.hpp"
-#include "drape/core/simulation.hpp"
+#include "frame_codec.hpp"
+#include "served_world.hpp"
 #include "thread_pool.hpp"
 
 namespace drape {
+namespace {
+
+using nlohmann::json;
+
+// The default scene: a size x size cloth of 1 m x 1 m hanging from its top corners, not sleeping
+// (so that the run measures stepping).
+json default_scene(const RunOptions& o) {
+  return {{"name", "hanging"},
+          {"sleep", false},
+          {"cloths", json::array({{{"nx", o.size}, {"ny", o.size}, {"material", o.material}, {"pins", "top_corners"}}})}};
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// Wavefront OBJ of every cloth: one object each, its particles as vertices with UVs, and the
+// triangles of the topology message (1-based indices).
+bool write_obj(const std::string& path, const Simulation& sim) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "# Drape cloth shape at t = %.6f s\n", sim.time());
+  long base = 1;
+  for (ClothId id : sim.cloth_ids()) {
+    const ClothModel& m = sim.model(id);
+    const Field3& x = sim.positions(id);
+    std::fprintf(f, "o cloth_%d\n", id);
+    for (Eigen::Index k = 0; k < x.rows(); ++k) std::fprintf(f, "v %.9g %.9g %.9g\n", x(k, 0), x(k, 1), x(k, 2));
+    for (int j = 0; j < m.ny; ++j)
+      for (int i = 0; i < m.nx; ++i)
+        std::fprintf(f, "vt %.6g %.6g\n", m.nx > 1 ? double(i) / (m.nx - 1) : 0.0, m.ny > 1 ? double(j) / (m.ny - 1) : 0.0);
+    for (int j = 0; j + 1 < m.ny; ++j)
+      for (int i = 0; i + 1 < m.nx; ++i) {
+        const long a = base + m.index(i, j), b = a + 1, c = a + m.nx, d = c + 1;
+        std::fprintf(f, "f %ld/%ld %ld/%ld %ld/%ld\nf %ld/%ld %ld/%ld %ld/%ld\n", a, a, b, b, d, d, a, a, d, d, c, c);
+      }
+    base += m.particle_count();
+  }
+  return std::fclose(f) == 0;
+}
+
+// Appends one binary frame per cloth to the output stream.
+void write_frames(std::ofstream& out, const ServedWorld& world, protocol::Encoding encoding, std::string& buffer) {
+  const Simulation& sim = world.simulation();
+  for (ClothId id : sim.cloth_ids()) {
+    protocol::FrameHeader header;
+    header.version = protocol::kVersion;
+    header.encoding = encoding;
+    header.frame = world.frame();
+    header.cloth = static_cast<std::uint32_t>(id);
+    header.time = sim.time();
+    header.flags = sim.asleep(id) ? protocol::kFlagAsleep : 0u;
+    protocol::encode_frame(header, sim.positions(id), buffer);
+    out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  }
+}
+
+}  // namespace
 
 void add_run_command(CLI::App& app, RunOptions& options) {
-  CLI::App* run = app.add_subcommand("run",
-                                     "Simulate the default scene (a cloth hanging from two pins) "
-                                     "as fast as possible and print a summary");
+  CLI::App* run = app.add_subcommand("run", "Simulate a scene as fast as possible, without network");
+  run->add_option("--scene", options.scene, "Scene file (default: a cloth hanging from its top corners)");
   run->add_option("--seconds", options.seconds, "Simulated time, s")->check(CLI::Range(0.0, 1e6));
-  run->add_option("--size", options.size, "Particles per side of the cloth")->check(CLI::Range(2, 4096));
+  run->add_option("--size", options.size, "Particles per side of the default cloth")->check(CLI::Range(2, 4096));
+  run->add_option("--material", options.material, "Material of the default cloth")
+      ->check(CLI::IsMember(material_preset_names()));
   std::vector<std::string> methods;
   for (Method m : all_methods()) methods.emplace_back(method_name(m));
-  run->add_option("--method", options.method, "Integrator")->check(CLI::IsMember(methods));
-  run->add_option("--dt", options.dt, "Largest time step, s")->check(CLI::Range(1e-9, 1.0));
+  run->add_option("--method", options.method, "Integrator (default: the scene's)")->check(CLI::IsMember(methods));
+  run->add_option("--dt", options.dt, "Largest time step, s (default: the scene's)")->check(CLI::Range(1e-9, 1.0));
   run->add_flag("--fixed-dt", options.fixed_dt,
                 "Step exactly --dt, not capped by the stable-step estimate (which may diverge)");
   run->add_option("--rate", options.rate, "Frames per simulated second")->check(CLI::Range(1.0, 10000.0));
   run->add_option("--threads", options.threads, "Threads for the force evaluation")->check(CLI::Range(1, 64));
-  run->add_option("--material", options.material, "Material preset")->check(CLI::IsMember(material_preset_names()));
+  run->add_option("--out", options.out, "Output: FILE.obj for the final shape, any other name for every frame");
+  run->add_option("--encoding", options.encoding, "Encoding of written frames")->check(CLI::IsMember({"f32", "q16"}));
+  run->add_flag("--quiet", options.quiet, "No progress lines");
   run->callback([&options] {
     const int code = run_simulation(options);
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }
 
-int run_simulation(const RunOptions& options) {
-  std::unique_ptr<ThreadPool> pool;  // outlives the simulation that uses it
-  Simulation sim;
-  ClothSpec spec = scenes::hanging_cloth(options.size);
-  spec.material = *material_preset(options.material);
-  const ClothId cloth = sim.add_cloth(spec);
-  Stepping stepping;
-  stepping.method = *parse_method(options.method);
-  stepping.dt = options.dt;
-  stepping.auto_dt = !options.fixed_dt;
+int run_simulation(const RunOptions& o) {
+  std::unique_ptr<ThreadPool> pool;  // outlives the world that uses it
+  ServedWorld world(WorldLimits{1L << 26, ""});
+  std::optional<protocol::ProtocolError> error;
+  if (o.scene.empty()) {
+    const json scene = default_scene(o);
+    error = protocol::check_object(scene, protocol::scene_def());
+    if (!error) error = world.load_scene(scene);
+  } else {
+    error = world.load_scene_file(o.scene);
+  }
+  if (error) {
+    std::fprintf(stderr, "drape run: %s\n", error->message.c_str());
+    return 1;
+  }
+  Simulation& sim = world.simulation();
+  Stepping stepping = sim.stepping();
+  if (!o.method.empty()) stepping.method = *parse_method(o.method);
+  if (o.dt > 0) stepping.dt = o.dt;
+  if (o.fixed_dt) stepping.auto_dt = false;
   sim.set_stepping(stepping);
-  sim.set_sleep(SleepSettings{false});  // measure the stepping itself
-  if (options.threads > 1) {
-    pool = std::make_unique<ThreadPool>(options.threads);
-    sim.set_executor(pool.get(), 0);
+  if (o.threads > 1) {
+    pool = std::make_unique<ThreadPool>(o.threads);
+    world.set_executor(pool.get());
   }
 
-  const int frames = static_cast<int>(std::ceil(options.seconds * options.rate - 1e-9));
-  const double frame = 1.0 / options.rate;
-  const long particles = sim.model(cloth).particle_count();
-  std::printf("drape run: %d x %d cloth (%ld particles), %s, %s, %d thread(s)\n", options.size, options.size, particles,
-              options.method.c_str(), options.material.c_str(), options.threads);
-  std::printf("stable-step estimate %.3e s (omega_max %.1f rad/s)\n", sim.stability(cloth).stable_dt,
-              sim.stability(cloth).omega_max);
+  std::ofstream frames_out;
+  const bool write_obj_file = !o.out.empty() && ends_with(o.out, ".obj");
+  const protocol::Encoding encoding = *protocol::parse_encoding(o.encoding);
+  std::string buffer;
+  if (!o.out.empty() && !write_obj_file) {
+    frames_out.open(o.out, std::ios::binary);
+    if (!frames_out) {
+      std::fprintf(stderr, "drape run: cannot write %s\n", o.out.c_str());
+      return 1;
+    }
+    write_frames(frames_out, world, encoding, buffer);
+  }
+
+  const int frames = static_cast<int>(std::ceil(o.seconds * o.rate - 1e-9));
+  const double frame = 1.0 / o.rate;
+  const long particles = world.particle_count();
+  std::printf("drape run: scene \"%s\", %zu cloth(s), %ld particles, %s, %d thread(s), %d frames of %.4g s\n",
+              world.scene_name().c_str(), sim.cloth_ids().size(), particles, std::string(method_name(stepping.method)).c_str(),
+              o.threads, frames, frame);
+  for (ClothId id : sim.cloth_ids())
+    std::printf("  cloth %d: %d x %d, stable-step estimate %.3e s (omega_max %.1f rad/s)\n", id, sim.model(id).nx,
+                sim.model(id).ny, sim.stability(id).stable_dt, sim.stability(id).omega_max);
   const auto start = std::chrono::steady_clock::now();
-  long steps = 0;
+  auto last_progress = start;
+  long particle_steps = 0;
   for (int f = 0; f < frames; ++f) {
-    const FrameReport report = sim.advance(frame);
-    steps += report.substeps;
-    if (!report.diverged.empty()) {
-      std::printf("diverged at t = %.4f s: %s\n", sim.health(cloth).time, sim.health(cloth).reason.c_str());
+    const std::vector<ClothId> diverged = world.advance(frame);
+    for (ClothId id : sim.cloth_ids())
+      if (!sim.asleep(id)) particle_steps += static_cast<long>(sim.substeps_for(id, frame)) * sim.model(id).particle_count();
+    if (!diverged.empty()) {
+      for (ClothId id : diverged)
+        std::printf("cloth %d diverged at t = %.4f s: %s\n", id, sim.health(id).time, sim.health(id).reason.c_str());
       return 2;
+    }
+    if (frames_out.is_open()) write_frames(frames_out, world, encoding, buffer);
+    const auto now = std::chrono::steady_clock::now();
+    if (!o.quiet && now - last_progress > std::chrono::seconds(1)) {
+      last_progress = now;
+      std::fprintf(stderr, "  %5.1f %%  t = %.3f s  %.1f s wall\n", 100.0 * (f + 1) / frames, sim.time(),
+                   std::chrono::duration<double>(now - start).count());
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const Energy e = sim.energy(cloth);
-  const double particle_steps = static_cast<double>(steps) * static_cast<double>(particles);
-  std::printf("simulated %.3f s in %ld steps (dt %.3e s), wall time %.3f s, %.2fx real time\n", sim.time(), steps,
-              steps > 0 ? sim.time() / static_cast<double>(steps) : 0.0, wall, wall > 0.0 ? sim.time() / wall : 0.0);
-  std::printf("%.1f ns per particle-step\n", steps > 0 ? wall * 1e9 / particle_steps : 0.0);
-  std::printf("energy: kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J\n", e.kinetic, e.elastic, e.gravity,
-              e.total());
-  std::printf("max structural strain %.4f %%\n", 100.0 * sim.max_strain(cloth));
+  std::printf("simulated %.3f s in %.3f s wall, %.2fx real time, %.1f ns per particle-step\n", sim.time(), wall,
+              wall > 0.0 ? sim.time() / wall : 0.0,
+              particle_steps > 0 ? wall * 1e9 / static_cast<double>(particle_steps) : 0.0);
+  for (ClothId id : sim.cloth_ids()) {
+    const Energy e = sim.energy(id);
+    std::printf("  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n",
+                id, e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id),
+                sim.asleep(id) ? " (asleep)" : "");
+  }
+  if (write_obj_file && !write_obj(o.out, sim)) {
+    std::fprintf(stderr, "drape run: cannot write %s\n", o.out.c_str());
+    return 1;
+  }
+  if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
   return 0;
 }
 

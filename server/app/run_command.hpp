@@ -1,5 +1,6 @@
 #pragma once
-// `drape run`: simulate a scene as fast as possible, without network, and print a summary.
+// `drape run`: simulate a scene as fast as possible, without network, print progress and a
+// summary, and optionally write the frames (the protocol's binary format) or a final OBJ.
 
 #include <string>
 
@@ -10,20 +11,24 @@ class App;
 namespace drape {
 
 struct RunOptions {
+  std::string scene;           // scene file; empty: one size x size cloth hanging from its top corners
   double seconds = 2.0;        // s of simulated time
   int size = 32;               // particles per side of the default cloth
-  std::string method = "rk4";  // integrator name
-  double dt = 1.0 / 600.0;     // s, largest step
+  std::string material = "canvas";
+  std::string method;          // integrator name; empty: the scene's (rk4 by default)
+  double dt = 0.0;             // s, largest step; 0: the scene's
   bool fixed_dt = false;       // use dt as is, not capped by the stable-step estimate
   double rate = 60.0;          // frames per simulated second
   int threads = 1;             // worker threads, including the main one
-  std::string material = "canvas";
+  std::string out;             // .obj: the final shape; any other name: every frame, binary
+  std::string encoding = "f32";
+  bool quiet = false;          // no progress lines
 };
 
 // Adds the `run` subcommand to app; its callback runs the simulation and prints to stdout.
 void add_run_command(CLI::App& app, RunOptions& options);
 
-// Runs the simulation; returns the process exit code.
+// Runs the simulation; returns the process exit code (2 if a cloth diverged).
 int run_simulation(const RunOptions& options);
 
 }  // namespace drape
