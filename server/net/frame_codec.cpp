@@ -121,10 +121,12 @@ std::optional<DecodedFrame> decode_frame(const void* data, std::size_t size, std
   if (h.encoding == Encoding::f32) {
     std::memcpy(frame.positions.data(), payload, 12 * n);
   } else {
+    // x = lo + q (hi - lo) / 65535, in double as a JavaScript client computes it.
     for (int a = 0; a < 3; ++a) {
-      const float step = (h.hi[a] - h.lo[a]) / 65535.0f;
+      const double lo = h.lo[a];
+      const double step = (static_cast<double>(h.hi[a]) - lo) / 65535.0;
       for (std::size_t k = 0; k < n; ++k)
-        frame.positions[3 * k + a] = h.lo[a] + static_cast<float>(get<std::uint16_t>(payload, 6 * k + 2 * a)) * step;
+        frame.positions[3 * k + a] = static_cast<float>(lo + get<std::uint16_t>(payload, 6 * k + 2 * a) * step);
     }
   }
   return frame;

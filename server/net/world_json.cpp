@@ -145,7 +145,6 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
     pinned.push_back(std::move(p));
   }
   json out{{"id", id},
-           {"name", label.name},
            {"material", label.material},
            {"width", spec.width},
            {"height", spec.height},
@@ -169,6 +168,7 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
            {"asleep", sim.asleep(id)},
            {"diverged", health.diverged},
            {"divergence_count", health.divergence_count}};
+  if (!label.name.empty()) out["name"] = label.name;
   if (spec.areal_density > 0) out["areal_density"] = spec.areal_density;
   return out;
 }

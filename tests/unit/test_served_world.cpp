@@ -1,0 +1,322 @@
+// Commands applied to the served world: their effects on the simulation, and every refusal
+// leaving the world unchanged.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "frame_codec.hpp"
+#include "protocol_test_support.hpp"
+#include "served_world.hpp"
+#include "test_support.hpp"
+
+namespace drape {
+namespace {
+
+using nlohmann::json;
+using test::command;
+namespace code = protocol::code;
+
+constexpr double kFrame = 1.0 / 60.0;
+
+// A world loaded from a scene that must be valid.
+std::unique_ptr<ServedWorld> world_with(const json& scene, long max_particles = 1L << 20) {
+  auto world = std::make_unique<ServedWorld>(WorldLimits{max_particles, test::protocol_path("scenes")});
+  const auto error = protocol::check_object(scene, protocol::scene_def());
+  if (error) throw std::runtime_error(error->message);
+  if (auto e = world->load_scene(scene)) throw std::runtime_error(e->message);
+  return world;
+}
+
+// One 16 x 16 cloth, 1 m square, vertical in the x-y plane, hanging from its top edge.
+json hanging_scene(const std::string& pins = "top_edge") {
+  return {{"name", "test"}, {"cloths", json::array({{{"nx", 16}, {"ny", 16}, {"pins", pins}}})}};
+}
+
+void advance(ServedWorld& world, int frames) {
+  for (int f = 0; f < frames; ++f) world.advance(kFrame);
+}
+
+double mean(const Field3& x, int axis) { return x.col(axis).mean(); }
+
+void expect_error(const Applied& a, const char* error_code) {
+  ASSERT_TRUE(a.error.has_value()) << "expected " << error_code;
+  EXPECT_EQ(a.error->code, error_code) << a.error->message;
+  EXPECT_FALSE(a.changed);
+}
+
+TEST(ServedWorld, WindPushesTheClothDownwind) {
+  auto world = world_with(hanging_scene());
+  const Applied a = world->apply(
+      command({{"type", "set_params"}, {"wind", {{"model", "viscous"}, {"velocity", {0, 0, 4}}, {"coefficient", 0.002}}}}));
+  ASSERT_FALSE(a.error) << a.error->message;
+  EXPECT_TRUE(a.changed);
+  advance(*world, 60);
+  const double z = mean(world->simulation().positions(0), 2);
+  EXPECT_GT(z, 0.05) << "the cloth should billow towards +z";
+  // And the same wind the other way pushes it back past the middle.
+  world->apply(command({{"type", "set_params"}, {"cloth", 0}, {"wind", {{"velocity", {0, 0, -4}}}}}));
+  advance(*world, 120);
+  EXPECT_LT(mean(world->simulation().positions(0), 2), -0.05);
+  EXPECT_EQ(world->simulation().spec(0).forces.wind.coefficient, 0.002);  // kept from the first command
+}
+
+TEST(ServedWorld, MaterialAndParametersReachTheCore) {
+  auto world = world_with(hanging_scene());
+  world->apply(command({{"type", "set_material"}, {"preset", "rubber"}}));
+  EXPECT_EQ(world->simulation().spec(0).material.structural.stiffness,
+            material_preset("rubber")->structural.stiffness);
+  EXPECT_EQ(world->state_json()["cloths"][0]["material"], "rubber");
+  world->apply(command({{"type", "set_params"}, {"shear", {{"stiffness", 123}}}, {"particle_mass", 0.004}}));
+  EXPECT_EQ(world->simulation().spec(0).material.shear.stiffness, 123);
+  EXPECT_EQ(world->simulation().model(0).mass, 0.004);
+  EXPECT_EQ(world->state_json()["cloths"][0]["material"], "custom");
+}
+
+TEST(ServedWorld, ResetRebuildsWithNewResolutionAndReportsTheTopology) {
+  auto world = world_with(hanging_scene());
+  EXPECT_EQ(world->take_topology_changes().changed.size(), 1u);
+  advance(*world, 30);
+  const Applied a = world->apply(command({{"type", "reset"}, {"cloth", 0}, {"nx", 8}, {"ny", 4}, {"pins", "nail"}}));
+  ASSERT_FALSE(a.error);
+  EXPECT_EQ(world->simulation().model(0).particle_count(), 32);
+  EXPECT_EQ(world->simulation().pins(0).size(), 1u);
+  const ServedWorld::TopologyChanges changes = world->take_topology_changes();
+  ASSERT_EQ(changes.changed.size(), 1u);
+  const json topology = json::parse(changes.changed[0].second);
+  EXPECT_EQ(topology["nx"], 8);
+  EXPECT_EQ(topology["triangles"].size(), 7u * 3u * 6u);
+  EXPECT_EQ(topology["uvs"].size(), 64u);
+  // The flat initial shape again: every particle at rest.
+  EXPECT_EQ(world->simulation().velocities(0).abs().maxCoeff(), 0.0);
+  // A reset without fields restarts the same cloth, and sends no new topology.
+  world->apply(command({{"type", "reset"}}));
+  EXPECT_TRUE(world->take_topology_changes().changed.empty());
+}
+
+TEST(ServedWorld, TopologyTrianglesAreCounterClockwiseAboutTheClothNormal) {
+  const json t = json::parse(protocol::topology_message(0, 3, 2));
+  EXPECT_EQ(t["triangles"], json({0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4}));
+  EXPECT_EQ(t["uvs"], json({0, 0, 0.5, 0, 1, 0, 0, 1, 0.5, 1, 1, 1}));
+  // Particle (i, j) sits at i along u, j along v: (b - a) x (d - a) points along u x v.
+  Simulation sim;
+  const ClothId id = sim.add_cloth(ClothSpec{});
+  const Field3& x = sim.positions(id);
+  const int nx = sim.model(id).nx;
+  const Vec3 a = x.row(0).transpose(), b = x.row(1).transpose(), d = x.row(nx + 1).transpose();
+  EXPECT_GT((b - a).cross(d - a).dot(ClothSpec{}.u_axis.cross(ClothSpec{}.v_axis)), 0.0);
+}
+
+TEST(ServedWorld, PinsHoldGrabsDragAndBadParticlesAreRefused) {
+  auto world = world_with(hanging_scene("none"));
+  Simulation& sim = world->simulation();
+  ASSERT_FALSE(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"i", 0}, {"j", 15}})).error);
+  ASSERT_FALSE(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"particle", 255}, {"position", {0.6, 1.0, 0}}})).error);
+  advance(*world, 30);
+  EXPECT_EQ(Vec3(sim.positions(0).row(240).transpose()), Vec3(-0.5, 1.0, 0.0));
+  EXPECT_EQ(Vec3(sim.positions(0).row(255).transpose()), Vec3(0.6, 1.0, 0.0));
+
+  expect_error(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"particle", 256}})), code::out_of_range);
+  expect_error(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"i", 16}, {"j", 0}})), code::out_of_range);
+  expect_error(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"i", 1}})), code::missing_field);
+  expect_error(world->apply(command({{"type", "pin"}, {"cloth", 0}})), code::invalid_argument);
+  expect_error(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"particle", 1}, {"preset", "nail"}})),
+               code::invalid_argument);
+  expect_error(world->apply(command({{"type", "unpin"}, {"cloth", 0}, {"particle", 3}})), code::invalid_argument);
+  expect_error(world->apply(command({{"type", "release"}, {"cloth", 0}, {"particle", 3}})), code::invalid_argument);
+  expect_error(world->apply(command({{"type", "grab"}, {"cloth", 0}, {"particle", 240}, {"target", {0, 0, 0}}})),
+               code::invalid_argument);
+  expect_error(world->apply(command({{"type", "grab"}, {"cloth", 7}, {"particle", 0}, {"target", {0, 0, 0}}})),
+               code::unknown_cloth);
+  EXPECT_EQ(sim.pins(0).size(), 2u);
+
+  // A grab drags the bottom corner towards its target.
+  const Vec3 target(0.2, 0.4, 0.5);
+  const Applied grab = world->apply(command({{"type", "grab"}, {"cloth", 0}, {"i", 15}, {"j", 0}, {"target", {0.2, 0.4, 0.5}}}));
+  ASSERT_FALSE(grab.error);
+  EXPECT_EQ(grab.reply["particle"], 15);
+  const double before = (Vec3(sim.positions(0).row(15).transpose()) - target).norm();
+  advance(*world, 30);
+  EXPECT_LT((Vec3(sim.positions(0).row(15).transpose()) - target).norm(), 0.1 * before);
+  ASSERT_FALSE(world->apply(command({{"type", "release"}, {"cloth", 0}, {"particle", 15}})).error);
+  ASSERT_FALSE(world->apply(command({{"type", "unpin"}, {"cloth", 0}, {"all", true}})).error);
+  EXPECT_TRUE(sim.pins(0).empty());
+}
+
+TEST(ServedWorld, ObstaclesAreAddedChangedAndRemoved) {
+  auto world = world_with(hanging_scene());
+  const Applied add = world->apply(command({{"type", "add_obstacle"}, {"shape", "box"}, {"center", {0, 0.5, 0.3}},
+                                            {"orientation", {0, 0, 0.7071068, 0.7071068}}}));
+  ASSERT_FALSE(add.error);
+  const int id = add.reply["obstacle"];
+  const Obstacle& box = world->simulation().obstacle(id);
+  EXPECT_NEAR(box.rotation(1, 0), 1.0, 1e-6);  // local x turned onto world y
+  const json state = world->state_json();
+  EXPECT_NEAR(state["obstacles"][0]["orientation"][2].get<double>(), 0.7071068, 1e-6);
+
+  expect_error(world->apply(command({{"type", "update_obstacle"}, {"obstacle", id}, {"static_friction", 0.1},
+                                     {"kinetic_friction", 0.3}})),
+               code::out_of_range);  // mu_k > mu_s
+  EXPECT_EQ(world->simulation().obstacle(id).contact.static_friction, 0.5);
+  ASSERT_FALSE(world->apply(command({{"type", "update_obstacle"}, {"obstacle", id}, {"velocity", {1, 0, 0}}})).error);
+  advance(*world, 60);
+  EXPECT_NEAR(world->simulation().obstacle(id).center.x(), 1.0, 1e-9);
+  expect_error(world->apply(command({{"type", "update_obstacle"}, {"obstacle", id + 1}, {"radius", 1}})),
+               code::unknown_obstacle);
+  ASSERT_FALSE(world->apply(command({{"type", "remove_obstacle"}, {"obstacle", id}})).error);
+  expect_error(world->apply(command({{"type", "remove_obstacle"}, {"obstacle", id}})), code::unknown_obstacle);
+}
+
+TEST(ServedWorld, ParticleLimitRefusesWholeChangesAndKeepsTheWorld) {
+  auto world = world_with({{"cloths", json::array({{{"nx", 10}, {"ny", 10}}, {{"nx", 10}, {"ny", 10}}})}}, 300);
+  expect_error(world->apply(command({{"type", "add_cloth"}, {"nx", 11}, {"ny", 10}})), code::too_many_particles);
+  // Growing both cloths to 151 particles is 302 > 300: neither changes.
+  expect_error(world->apply(command({{"type", "reset"}, {"nx", 151}, {"ny", 1}})), code::too_many_particles);
+  EXPECT_EQ(world->simulation().model(0).nx, 10);
+  EXPECT_EQ(world->simulation().model(1).nx, 10);
+  const Applied add = world->apply(command({{"type", "add_cloth"}, {"nx", 10}, {"ny", 10}}));
+  ASSERT_FALSE(add.error);
+  EXPECT_EQ(add.reply["cloth"], 2);
+  const Applied scene = world->apply(command(
+      {{"type", "load_scene"}, {"scene", {{"cloths", json::array({{{"nx", 20}, {"ny", 20}}})}}}}));
+  expect_error(scene, code::too_many_particles);
+  EXPECT_EQ(world->particle_count(), 300);
+  expect_error(world->apply(command({{"type", "remove_cloth"}, {"cloth", 9}})), code::unknown_cloth);
+}
+
+TEST(ServedWorld, ScenesLoadByNameOnlyFromTheSceneDirectory) {
+  auto world = world_with(hanging_scene());
+  const Applied a = world->apply(command({{"type", "load_scene"}, {"name", "materials"}}));
+  ASSERT_FALSE(a.error) << a.error->message;
+  EXPECT_EQ(world->simulation().cloth_ids().size(), 4u);
+  EXPECT_EQ(world->state_json()["cloths"][1]["name"], "silk");
+  for (const char* name : {"../scenes/nail", "nothing", "/etc/passwd"})
+    expect_error(world->apply(command({{"type", "load_scene"}, {"name", name}})), code::unknown_scene);
+  expect_error(world->apply(command({{"type", "load_scene"}})), code::invalid_argument);
+  EXPECT_EQ(world->simulation().cloth_ids().size(), 4u);
+}
+
+TEST(ServedWorld, SnapshotRestoreContinuesBitForBit) {
+  auto world = world_with({{"cloths", json::array({{{"nx", 12}, {"ny", 12}, {"pins", "top_corners"}}})},
+                           {"obstacles", json::array({{{"shape", "sphere"}, {"center", {0, 0.2, 0.1}}}})}});
+  advance(*world, 10);
+  ASSERT_FALSE(world->apply(command({{"type", "snapshot"}, {"name", "a"}})).error);
+  advance(*world, 20);
+  const std::uint64_t first = test::state_hash(world->simulation());
+  world->apply(command({{"type", "reset"}, {"nx", 5}}));  // change the world in between
+  ASSERT_FALSE(world->apply(command({{"type", "restore"}, {"name", "a"}})).error);
+  EXPECT_EQ(world->simulation().model(0).nx, 12);
+  advance(*world, 20);
+  EXPECT_EQ(test::state_hash(world->simulation()), first);
+  expect_error(world->apply(command({{"type", "restore"}, {"name", "b"}})), code::unknown_snapshot);
+  for (int k = 1; k < static_cast<int>(kMaxSnapshots); ++k)
+    ASSERT_FALSE(world->apply(command({{"type", "snapshot"}, {"name", std::to_string(k)}})).error);
+  expect_error(world->apply(command({{"type", "snapshot"}, {"name", "one too many"}})), code::out_of_range);
+  EXPECT_FALSE(world->apply(command({{"type", "snapshot"}, {"name", "a"}})).error);  // replacing is fine
+}
+
+TEST(ServedWorld, StepRunsTheGivenFramesThenPauses) {
+  auto world = world_with(hanging_scene());
+  world->apply(command({{"type", "pause"}}));
+  EXPECT_FALSE(world->running());
+  const Applied a = world->apply(command({{"type", "step"}, {"frames", 3}}));
+  EXPECT_EQ(a.reply["last_frame"], world->frame() + 3);
+  int frames = 0;
+  while (world->running()) {
+    world->advance(kFrame);
+    ++frames;
+  }
+  EXPECT_EQ(frames, 3);
+  EXPECT_NEAR(world->simulation().time(), 3 * kFrame, 1e-12);
+  world->apply(command({{"type", "resume"}}));
+  EXPECT_TRUE(world->running());
+}
+
+TEST(ServedWorld, FramesLeaveOutSleepingClothsUntilSomethingWakesThem) {
+  auto world = world_with({{"cloths", json::array({{{"nx", 8}, {"ny", 8}, {"pins", "top_edge"}, {"damping", 0.01}}})}});
+  world->advance(kFrame);
+  EXPECT_EQ(world->frame_cloths().size(), 1u);
+  int frames = 0;
+  while (!world->frame_cloths().empty() && frames < 600) {
+    world->advance(kFrame);
+    ++frames;
+  }
+  ASSERT_LT(frames, 600) << "the hanging cloth should come to rest and sleep";
+  EXPECT_TRUE(world->simulation().asleep(0));
+  world->apply(command({{"type", "set_params"}, {"gravity", {0, -9.8, 1}}}));
+  world->advance(kFrame);
+  ASSERT_EQ(world->frame_cloths().size(), 1u);
+  EXPECT_FALSE(world->simulation().asleep(0));
+}
+
+TEST(ServedWorld, DivergenceIsReportedRestoredAndPauses) {
+  auto world = world_with(hanging_scene("top_corners"));
+  ASSERT_FALSE(world->apply(command({{"type", "set_integrator"}, {"method", "explicit_euler"}, {"dt", 0.01},
+                                     {"auto_dt", false}}))
+                   .error);
+  std::vector<ClothId> diverged;
+  for (int f = 0; f < 120 && diverged.empty(); ++f) diverged = world->advance(kFrame);
+  ASSERT_EQ(diverged, std::vector<ClothId>{0});
+  EXPECT_TRUE(world->paused());
+  EXPECT_TRUE(world->simulation().positions(0).allFinite());
+  EXPECT_FALSE(world->simulation().health(0).diverged);
+  EXPECT_EQ(world->simulation().health(0).divergence_count, 1);
+  EXPECT_EQ(world->state_json()["cloths"][0]["divergence_count"], 1);
+  ASSERT_EQ(world->frame_cloths().size(), 1u);
+  EXPECT_EQ(world->frame_cloths()[0].flags & protocol::kFlagDiverged, protocol::kFlagDiverged);
+}
+
+TEST(ServedWorld, StateMessageCarriesEveryParameter) {
+  auto world = world_with(hanging_scene());
+  const json state = world->state_json();
+  EXPECT_EQ(state["type"], "state");
+  EXPECT_EQ(state["integrator"]["method"], "rk4");
+  EXPECT_EQ(state["integrator"]["substeps"], "auto");
+  const json& cloth = state["cloths"][0];
+  for (const char* field : {"id", "material", "width", "height", "nx", "ny", "origin", "u_axis", "v_axis",
+                            "particle_mass", "structural", "shear", "flex", "gravity", "damping", "wind", "pins",
+                            "pinned", "asleep", "diverged"})
+    EXPECT_TRUE(cloth.contains(field)) << field;
+  EXPECT_EQ(cloth["pinned"].size(), 16u);
+  // A cloth object from the state, less its read-only fields, is a valid reset command.
+  json reset = cloth;
+  for (const char* field : {"id", "pinned", "asleep", "diverged", "divergence_count"}) reset.erase(field);
+  if (reset["material"] == "custom") reset.erase("material");
+  reset["type"] = "reset";
+  reset["cloth"] = 0;
+  const protocol::CheckResult checked = protocol::check_message(reset.dump());
+  EXPECT_TRUE(checked.command) << checked.error.message;
+}
+
+TEST(ShippedScenes, EveryOneLoadsAndRunsWithoutDiverging) {
+  ServedWorld world(WorldLimits{1L << 20, test::protocol_path("scenes")});
+  const std::vector<std::string> names = world.scene_names();
+  for (const char* expected : {"nail", "materials", "box", "sphere", "slide", "flag"})
+    EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
+  for (const std::string& name : names) {
+    SCOPED_TRACE(name);
+    ASSERT_FALSE(world.load_scene_file(test::protocol_path("scenes/" + name + ".json"))) << name;
+    for (int f = 0; f < 60; ++f) ASSERT_TRUE(world.advance(kFrame).empty());
+    for (ClothId id : world.simulation().cloth_ids()) EXPECT_LT(world.simulation().max_strain(id), 0.5);
+  }
+}
+
+TEST(ShippedScenes, ClothDroppedOnTheSphereRestsOnItWithoutPenetrating) {
+  ServedWorld world(WorldLimits{});
+  ASSERT_FALSE(world.load_scene_file(test::protocol_path("scenes/sphere.json")));
+  for (int f = 0; f < 120; ++f) world.advance(kFrame);
+  const Obstacle& sphere = world.simulation().obstacle(0);
+  const Field3& x = world.simulation().positions(0);
+  double deepest = 0, highest = -1;
+  for (Eigen::Index k = 0; k < x.rows(); ++k) {
+    const Vec3 p = x.row(k).transpose();
+    deepest = std::max(deepest, sphere.radius - (p - sphere.center).norm());
+    highest = std::max(highest, p.y());
+  }
+  EXPECT_LT(deepest, 2e-3) << "m inside the sphere";
+  EXPECT_GT(highest, sphere.center.y() + sphere.radius - 0.01) << "the cloth should rest on top of the sphere";
+  EXPECT_LT(highest, sphere.center.y() + sphere.radius + 0.05);
+}
+
+}  // namespace
+}  // namespace drape
