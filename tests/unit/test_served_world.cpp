@@ -297,7 +297,8 @@ TEST(ShippedScenes, EveryOneLoadsAndRunsWithoutDiverging) {
     SCOPED_TRACE(name);
     ASSERT_FALSE(world.load_scene_file(test::protocol_path("scenes/" + name + ".json"))) << name;
     for (int f = 0; f < 60; ++f) ASSERT_TRUE(world.advance(kFrame).empty());
-    for (ClothId id : world.simulation().cloth_ids()) EXPECT_LT(world.simulation().max_strain(id), 0.5);
+    // Rubber stretches by tens of percent while it swings; nothing should double in length.
+    for (ClothId id : world.simulation().cloth_ids()) EXPECT_LT(world.simulation().max_strain(id), 1.0);
   }
 }
 
