@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
 #  1. Release build with warnings as errors, all tests;
-#  2. AddressSanitizer + UndefinedBehaviorSanitizer build, all tests;
+#  2. AddressSanitizer + UndefinedBehaviorSanitizer build: the core, protocol and server tests
+#     (the end-to-end rate test runs in the Release build only: sanitizers slow it by design);
 #  3. Debug build, the determinism (golden hash) tests.
 # Exits non-zero on the first failure.
 set -euo pipefail
@@ -15,8 +16,9 @@ ctest --preset ci
 
 echo "== AddressSanitizer + UBSan build =="
 cmake --preset asan
-cmake --build --preset asan --target drape_core_tests
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --preset asan
+cmake --build --preset asan --target drape_core_tests drape_server_tests drape_integration_tests
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --preset asan -E 'TwentyClientsKeepTheirRate'
 
 echo "== debug build: determinism =="
 cmake --preset debug

@@ -283,6 +283,7 @@ void SimService::publish_stats(Clock::time_point now) {
              {"particles", m_world.particle_count()},
              {"clients", audience.clients},
              {"lagging_clients", audience.lagging},
+             {"send_buffered_bytes", audience.buffered_bytes},
              {"divergences", m_divergences},
              {"cpu", {{"sim_thread", thread_cpu_seconds()}, {"process", process_cpu_seconds()}}},
              {"cloths", std::move(cloths)}};

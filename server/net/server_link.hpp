@@ -49,6 +49,7 @@ class ServerOutput {
 struct Audience {
   int clients = 0;
   int lagging = 0;
+  std::size_t buffered_bytes = 0;  // queued in every client's send buffer, as of the last frame
   bool wants_f32 = false;
   bool wants_q16 = false;
 };

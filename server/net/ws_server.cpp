@@ -104,12 +104,14 @@ struct WsServer::Impl {
     for (const auto& entry : clients) {
       const Client& c = entry.second;
       ++a.clients;
+      if (Server::connection_ptr con = connection(c.hdl)) a.buffered_bytes += con->get_buffered_amount();
       a.lagging += c.lagging ? 1 : 0;
       a.wants_f32 = a.wants_f32 || (c.frames && c.encoding == protocol::Encoding::f32);
       a.wants_q16 = a.wants_q16 || (c.frames && c.encoding == protocol::Encoding::q16);
     }
     const bool same = a.clients == audience.clients && a.lagging == audience.lagging &&
-                      a.wants_f32 == audience.wants_f32 && a.wants_q16 == audience.wants_q16;
+                      a.buffered_bytes == audience.buffered_bytes && a.wants_f32 == audience.wants_f32 &&
+                      a.wants_q16 == audience.wants_q16;
     audience = a;
     if ((!same || refresh) && sink != nullptr) sink->set_audience(a, refresh);
   }
@@ -260,17 +262,14 @@ struct WsServer::Impl {
     std::vector<std::pair<ClothId, MessagePtr>> f32, q16;
     for (auto& [id, bytes] : set.f32) f32.emplace_back(id, last_f32[id] = prepared(std::move(bytes), Opcode::binary));
     for (auto& [id, bytes] : set.q16) q16.emplace_back(id, last_q16[id] = prepared(std::move(bytes), Opcode::binary));
-    const int lagging_before = audience.lagging;
-    int lagging = 0;
     for (auto& entry : clients) {
       Client& c = entry.second;
       if (!c.frames) continue;
       for (const auto& [id, msg] : c.encoding == protocol::Encoding::f32 ? f32 : q16) c.pending[id] = msg;
       c.credit = std::min(c.credit + c.rate / options.rate, 2.0);
       if (!c.pending.empty() && c.credit >= 1.0) deliver(c);
-      lagging += c.lagging ? 1 : 0;
     }
-    if (lagging != lagging_before) update_audience(false);
+    update_audience(false);
   }
 
   // Sends the client's pending frames unless its buffer already holds about two frames.

@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 // One message from the server.
 struct Received {
   bool binary = false;
-  std::string data;    // the payload: JSON text or a binary frame
+  std::string data;      // the payload: JSON text or a binary frame
   Clock::time_point at;  // when the io thread received it
 };
 
@@ -81,8 +81,7 @@ class WsTestClient {
   // Waits until a kept message satisfies pred; removes and returns it. Earlier messages that do
   // not match stay. Returns nothing on a timeout, or at once when the connection has closed and
   // no kept message matches. pred runs with the client's lock held: it must not call the client.
-  std::optional<Received> wait_for(const std::function<bool(const Received&)>& pred,
-                                   std::chrono::milliseconds timeout);
+  std::optional<Received> wait_for(const std::function<bool(const Received&)>& pred, std::chrono::milliseconds timeout);
   // Waits for a JSON text message whose "type" is `type` and that satisfies pred (default: any);
   // removes it and returns it parsed.
   std::optional<nlohmann::json> wait_json(const std::string& type, std::chrono::milliseconds timeout,
@@ -118,9 +117,10 @@ class WsTestClient {
   // and will not be called again. The hook must not call on_frame.
   void on_frame(FrameHook hook);
 
-  struct State;
-
  private:
+  struct State;
+  void post_send(bool binary, std::string payload);
+
   ClientEndpoint::Impl& m_endpoint;
   std::shared_ptr<State> m_state;  // shared with the handlers on the io thread
 };

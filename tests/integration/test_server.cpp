@@ -1,0 +1,389 @@
+// The server end to end: real WebSocket clients on loopback against an in-process server.
+//
+// Waits are bounded by generous timeouts on conditions (a message arriving, a frame index
+// passing), never by sleeping.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "frame_codec.hpp"
+#include "test_server_support.hpp"
+#include "ws_test_client.hpp"
+
+namespace drape {
+namespace {
+
+using nlohmann::json;
+using std::chrono::milliseconds;
+using test::TestServer;
+using testing::WsTestClient;
+
+constexpr milliseconds kWait{10000};
+
+// A 16 x 16 vertical cloth hanging from its top edge: light to simulate, quick to stream.
+json hanging_scene(int n = 16) {
+  return {{"name", "test"}, {"sleep", false}, {"cloths", json::array({{{"nx", n}, {"ny", n}, {"pins", "top_edge"}}})}};
+}
+
+double mean_axis(const protocol::DecodedFrame& f, int axis) {
+  double sum = 0;
+  for (std::size_t k = 0; k < f.header.vertex_count; ++k) sum += f.positions[3 * k + static_cast<std::size_t>(axis)];
+  return sum / f.header.vertex_count;
+}
+
+test::TestServerOptions with_limits(int max_clients, long max_particles) {
+  test::TestServerOptions o;
+  o.max_clients = max_clients;
+  o.max_particles = max_particles;
+  return o;
+}
+
+class Server : public ::testing::Test {
+ protected:
+  void start(const json& scene = hanging_scene(), test::TestServerOptions options = {}) {
+    if (options.scene_dir.empty()) options.scene_dir = DRAPE_PROTOCOL_DIR "/scenes";
+    m_server = std::make_unique<TestServer>(scene, options);
+  }
+  // A client that is open and has had its hello.
+  std::unique_ptr<WsTestClient> connect(const std::string& subprotocol = "drape.1") {
+    auto c = std::make_unique<WsTestClient>(m_endpoint, "127.0.0.1", m_server->port(), subprotocol);
+    EXPECT_TRUE(c->wait_open(kWait));
+    EXPECT_TRUE(c->wait_json("hello", kWait));
+    return c;
+  }
+  // Sends a command and returns its reply, which must be ok.
+  json ok(WsTestClient& c, json command) {
+    const std::optional<json> reply = c.request(std::move(command), kWait);
+    EXPECT_TRUE(reply.has_value());
+    if (!reply) return json::object();
+    EXPECT_TRUE(reply->value("ok", false)) << reply->dump();
+    return *reply;
+  }
+  // Sends a command and checks that it is refused with that code.
+  json refused(WsTestClient& c, json command, const std::string& code) {
+    const std::optional<json> reply = c.request(std::move(command), kWait);
+    EXPECT_TRUE(reply.has_value());
+    if (!reply) return json::object();
+    EXPECT_FALSE(reply->value("ok", true)) << reply->dump();
+    EXPECT_EQ(reply->value("code", ""), code) << reply->dump();
+    EXPECT_FALSE(reply->value("message", "").empty());
+    return *reply;
+  }
+  // The first frame whose index is at least `frame`.
+  protocol::DecodedFrame frame_at_least(WsTestClient& c, std::uint32_t frame) {
+    const auto f = c.wait_frame(kWait, [frame](const protocol::DecodedFrame& d) { return d.header.frame >= frame; });
+    EXPECT_TRUE(f.has_value()) << "no frame >= " << frame;
+    return f ? *f : protocol::DecodedFrame{};
+  }
+  // Proof the simulation still runs: frames keep coming, newer than any seen so far.
+  void expect_alive(WsTestClient& c) {
+    const auto stats = c.wait_json("stats", kWait);
+    ASSERT_TRUE(stats);
+    frame_at_least(c, (*stats)["frame"].get<std::uint32_t>() + 2);
+  }
+
+  testing::ClientEndpoint m_endpoint;
+  std::unique_ptr<TestServer> m_server;
+};
+
+TEST_F(Server, ANewClientGetsHelloStateTopologyAndFrames) {
+  start();
+  WsTestClient c(m_endpoint, "127.0.0.1", m_server->port());
+  ASSERT_TRUE(c.wait_open(kWait));
+  const auto hello = c.wait_json("hello", kWait);
+  ASSERT_TRUE(hello);
+  EXPECT_EQ((*hello)["protocol"], "drape.1");
+  EXPECT_EQ((*hello)["version"], 1);
+  EXPECT_EQ((*hello)["rate"], 60.0);
+  const auto state = c.wait_json("state", kWait);
+  ASSERT_TRUE(state);
+  ASSERT_EQ((*state)["cloths"].size(), 1u);
+  EXPECT_EQ((*state)["cloths"][0]["nx"], 16);
+  const auto topology = c.wait_json("topology", kWait);
+  ASSERT_TRUE(topology);
+  EXPECT_EQ((*topology)["triangles"].size(), 15u * 15u * 6u);
+  const auto first = c.wait_frame(kWait);
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->header.vertex_count, 256u);
+  EXPECT_EQ(first->header.encoding, protocol::Encoding::f32);
+  const auto later = frame_at_least(c, first->header.frame + 30);
+  EXPECT_GT(later.header.time, first->header.time);
+  EXPECT_NEAR(later.header.time - first->header.time, (later.header.frame - first->header.frame) / 60.0, 1e-9);
+}
+
+TEST_F(Server, AVersionMismatchClosesWithAReason) {
+  start();
+  WsTestClient wrong(m_endpoint, "127.0.0.1", m_server->port(), "drape.9");
+  const auto closed = wrong.wait_closed(kWait);
+  ASSERT_TRUE(closed);
+  EXPECT_EQ(closed->code, net::kCloseVersionMismatch);
+  EXPECT_NE(closed->reason.find("drape.1"), std::string::npos) << closed->reason;
+  WsTestClient none(m_endpoint, "127.0.0.1", m_server->port(), "");
+  const auto closed_none = none.wait_closed(kWait);
+  ASSERT_TRUE(closed_none);
+  EXPECT_EQ(closed_none->code, net::kCloseVersionMismatch);
+  EXPECT_NE(closed_none->reason.find("no protocol version"), std::string::npos) << closed_none->reason;
+  auto good = connect();
+  expect_alive(*good);
+}
+
+TEST_F(Server, WindMovesTheClothDownwindInTheFrames) {
+  start();
+  auto c = connect();
+  const json reply = ok(*c, {{"type", "set_params"}, {"wind", {{"model", "viscous"}, {"velocity", {0, 0, 4}}, {"coefficient", 0.002}}}});
+  const std::uint32_t applied = reply["frame"];
+  const protocol::DecodedFrame at = frame_at_least(*c, applied);
+  const protocol::DecodedFrame later = frame_at_least(*c, applied + 60);
+  EXPECT_GT(mean_axis(later, 2), mean_axis(at, 2) + 0.05);
+}
+
+TEST_F(Server, EveryChangeIsBroadcastToEveryViewer) {
+  start();
+  auto a = connect();
+  auto b = connect();
+  ok(*a, {{"type", "set_params"}, {"damping", 0.25}});
+  const auto state = b->wait_json("state", kWait, [](const json& s) { return s["cloths"][0]["damping"] == 0.25; });
+  EXPECT_TRUE(state) << "the other viewer should see the change";
+}
+
+TEST_F(Server, PauseStepAndResumeControlTheClock) {
+  start();
+  auto c = connect();
+  const std::uint32_t paused_at = ok(*c, {{"type", "pause"}})["frame"];
+  const protocol::DecodedFrame still = frame_at_least(*c, paused_at);
+  // Two stats periods later the clock has not moved.
+  c->wait_json("stats", kWait);
+  const auto stats = c->wait_json("stats", kWait);
+  ASSERT_TRUE(stats);
+  EXPECT_EQ((*stats)["frame"], paused_at);
+  EXPECT_EQ((*stats)["time"], still.header.time);
+  EXPECT_TRUE((*stats)["paused"]);
+
+  const json step = ok(*c, {{"type", "step"}, {"frames", 5}});
+  const protocol::DecodedFrame last = frame_at_least(*c, step["last_frame"]);
+  EXPECT_NEAR(last.header.time - still.header.time, 5 / 60.0, 1e-9);
+  const auto after = c->wait_json("state", kWait, [&](const json& s) { return s["steps_left"] == 0 && s["paused"]; });
+  EXPECT_TRUE(after);
+  ok(*c, {{"type", "resume"}});
+  frame_at_least(*c, step["last_frame"].get<std::uint32_t>() + 10);
+}
+
+TEST_F(Server, ResetWithANewGridSendsTheTopologyBeforeItsFrames) {
+  start();
+  auto c = connect();
+  c->wait_json("topology", kWait);
+  ok(*c, {{"type", "reset"}, {"cloth", 0}, {"nx", 10}, {"ny", 7}});
+  // Messages keep their order: the new topology arrives before any frame of 70 vertices.
+  bool topology_seen = false;
+  for (;;) {
+    const auto m = c->wait_for([](const testing::Received&) { return true; }, kWait);
+    ASSERT_TRUE(m);
+    if (!m->binary) {
+      topology_seen = topology_seen || json::parse(m->data).value("type", "") == "topology";
+      continue;
+    }
+    const auto f = protocol::decode_frame(m->data.data(), m->data.size());
+    ASSERT_TRUE(f);
+    if (f->header.vertex_count == 70u) break;
+    EXPECT_EQ(f->header.vertex_count, 256u);
+  }
+  EXPECT_TRUE(topology_seen);
+}
+
+TEST_F(Server, GrabDragsAParticleTowardsItsTarget) {
+  start(hanging_scene());
+  auto c = connect();
+  const std::uint32_t at = ok(*c, {{"type", "grab"}, {"cloth", 0}, {"i", 0}, {"j", 0}, {"target", {-0.5, -0.2, 0.6}}})["frame"];
+  const protocol::DecodedFrame later = frame_at_least(*c, at + 60);
+  const double dx = later.positions[0] + 0.5, dy = later.positions[1] + 0.2, dz = later.positions[2] - 0.6;
+  EXPECT_LT(std::sqrt(dx * dx + dy * dy + dz * dz), 0.05);
+  ok(*c, {{"type", "release"}, {"cloth", 0}, {"particle", 0}});
+}
+
+TEST_F(Server, ObstaclesAndIntegratorChangesAppearInTheState) {
+  start();
+  auto c = connect();
+  const json add = ok(*c, {{"type", "add_obstacle"}, {"shape", "sphere"}, {"center", {0, 0.5, 0.2}}, {"radius", 0.1}});
+  const int id = add["obstacle"];
+  ok(*c, {{"type", "update_obstacle"}, {"obstacle", id}, {"radius", 0.15}});
+  ok(*c, {{"type", "set_integrator"}, {"method", "velocity_verlet"}, {"substeps", 8}});
+  const auto state = c->wait_json("state", kWait, [](const json& s) { return s["integrator"]["method"] == "velocity_verlet"; });
+  ASSERT_TRUE(state);
+  EXPECT_EQ((*state)["integrator"]["substeps"], 8);
+  EXPECT_EQ((*state)["obstacles"][0]["radius"], 0.15);
+  const auto stats = c->wait_json("stats", kWait, [](const json& s) { return s["cloths"][0]["substeps"] == 8; });
+  EXPECT_TRUE(stats);
+  ok(*c, {{"type", "remove_obstacle"}, {"obstacle", id}});
+  refused(*c, {{"type", "remove_obstacle"}, {"obstacle", id}}, "unknown_obstacle");
+}
+
+TEST_F(Server, SubscribeChoosesRateAndEncoding) {
+  start();
+  auto c = connect();
+  const json reply = ok(*c, {{"type", "subscribe"}, {"rate", 10}, {"encoding", "q16"}});
+  EXPECT_EQ(reply["rate"], 10.0);
+  const protocol::DecodedFrame first = c->wait_frame(kWait, [&](const protocol::DecodedFrame& f) {
+    return f.header.encoding == protocol::Encoding::q16;
+  }).value_or(protocol::DecodedFrame{});
+  ASSERT_EQ(first.header.vertex_count, 256u);
+  // At 10 of the server's 60 frames/s the client sees every sixth frame.
+  std::vector<std::uint32_t> indices{first.header.frame};
+  while (indices.size() < 8) indices.push_back(c->wait_frame(kWait).value().header.frame);
+  for (std::size_t k = 1; k < indices.size(); ++k) EXPECT_EQ(indices[k] - indices[k - 1], 6u);
+  // q16 positions stay within the frame's bounds and near the cloth's plane.
+  for (std::size_t k = 0; k < first.header.vertex_count; ++k) EXPECT_LE(std::abs(first.positions[3 * k + 2]), 0.1);
+  ok(*c, {{"type", "subscribe"}, {"frames", false}});
+  const auto stats = c->wait_json("stats", kWait);
+  ASSERT_TRUE(stats);
+  c->take_all();
+  c->wait_json("stats", kWait);
+  c->wait_json("stats", kWait);
+  for (const testing::Received& m : c->take_all()) EXPECT_FALSE(m.binary) << "no frames after frames: false";
+}
+
+TEST_F(Server, SnapshotRestoreAndScenes) {
+  start();
+  auto c = connect();
+  ok(*c, {{"type", "pause"}});
+  const json snap = ok(*c, {{"type", "snapshot"}, {"name", "start"}});
+  const double t0 = frame_at_least(*c, snap["frame"].get<std::uint32_t>() - 1).header.time;
+  const json step = ok(*c, {{"type", "step"}, {"frames", 10}});
+  EXPECT_GT(frame_at_least(*c, step["last_frame"]).header.time, t0);
+  const json restore = ok(*c, {{"type", "restore"}, {"name", "start"}});
+  EXPECT_EQ(frame_at_least(*c, restore["frame"]).header.time, t0);
+  refused(*c, {{"type", "restore"}, {"name", "never"}}, "unknown_snapshot");
+
+  ok(*c, {{"type", "load_scene"}, {"name", "materials"}});
+  const auto state = c->wait_json("state", kWait, [](const json& s) { return s["cloths"].size() == 4; });
+  ASSERT_TRUE(state);
+  EXPECT_EQ((*state)["scene"], "materials");
+  const json got = ok(*c, {{"type", "get_state"}});
+  EXPECT_EQ(got["state"]["cloths"].size(), 4u);
+  refused(*c, {{"type", "load_scene"}, {"name", "../scenes/nail"}}, "unknown_scene");
+}
+
+TEST_F(Server, BadInputGetsAnErrorAndChangesNothing) {
+  start(hanging_scene(), with_limits(64, 100000));
+  auto c = connect();
+  auto observer = connect();
+  auto raw_error = [&](const std::string& text, const std::string& code) {
+    c->send_text(text);
+    const auto reply = c->wait_json("reply", kWait, [](const json& r) { return r["id"].is_null(); });
+    ASSERT_TRUE(reply) << text.substr(0, 80);
+    EXPECT_EQ((*reply)["code"], code) << text.substr(0, 80);
+  };
+  raw_error("{\"type\": \"pause\"", "bad_json");
+  raw_error("{\"type\": \"set_params\", \"damping\": NaN}", "bad_json");
+  raw_error("{\"type\": \"set_params\", \"damping\": 1e400}", "out_of_range");
+  raw_error(std::string(100000, '['), "too_deep");
+  raw_error("[1, 2]", "bad_message");
+  refused(*c, {{"type", "explode"}}, "unknown_type");
+  refused(*c, {{"type", "set_material"}}, "missing_field");
+  refused(*c, {{"type", "set_params"}, {"damping", "lots"}}, "wrong_type");
+  refused(*c, {{"type", "set_params"}, {"structural", {{"stiffness", 0}}}}, "out_of_range");
+  refused(*c, {{"type", "set_params"}, {"structural", {{"stiffness", -10}}}}, "out_of_range");
+  refused(*c, {{"type", "set_params"}, {"particle_mass", -1}}, "out_of_range");
+  refused(*c, {{"type", "set_params"}, {"stiffness", 5}}, "unknown_field");
+  refused(*c, {{"type", "reset"}, {"nx", 4096}, {"ny", 4096}}, "too_many_particles");
+  refused(*c, {{"type", "set_params"}, {"cloth", 3}, {"damping", 0.1}}, "unknown_cloth");
+  refused(*c, {{"type", "update_obstacle"}, {"obstacle", 3}, {"radius", 0.1}}, "unknown_obstacle");
+  c->send_binary(std::string("\x01\x02\x03", 3));
+  const auto binary = c->wait_json("reply", kWait, [](const json& r) { return r["code"] == "binary_not_accepted"; });
+  EXPECT_TRUE(binary);
+  // Nothing changed: the cloth is as it was, and the simulation runs on for everyone.
+  const json state = ok(*c, {{"type", "get_state"}})["state"];
+  EXPECT_EQ(state["cloths"][0]["nx"], 16);
+  EXPECT_EQ(state["cloths"][0]["damping"], 0.0);
+  EXPECT_EQ(state["cloths"][0]["structural"]["stiffness"], material_preset("canvas")->structural.stiffness);
+  expect_alive(*observer);
+  expect_alive(*c);
+}
+
+TEST_F(Server, OversizedMessagesCloseThatConnectionOnly) {
+  start();
+  auto big = connect();
+  auto other = connect();
+  big->send_text("{\"type\": \"get_state\", \"pad\": \"" + std::string(2 << 20, 'x') + "\"}");
+  const auto closed = big->wait_closed(kWait);
+  ASSERT_TRUE(closed);
+  EXPECT_EQ(closed->code, 1009);  // message too big
+  expect_alive(*other);
+}
+
+TEST_F(Server, ClientsBeyondTheLimitAreClosedWithAReason) {
+  start(hanging_scene(), with_limits(2, 1L << 20));
+  auto a = connect();
+  auto b = connect();
+  WsTestClient third(m_endpoint, "127.0.0.1", m_server->port());
+  const auto closed = third.wait_closed(kWait);
+  ASSERT_TRUE(closed);
+  EXPECT_EQ(closed->code, 1013);
+  EXPECT_NE(closed->reason.find("at most 2 clients"), std::string::npos) << closed->reason;
+  expect_alive(*a);
+}
+
+TEST_F(Server, HttpServesFilesHealthAndRefusesTraversal) {
+  const std::filesystem::path web = std::filesystem::temp_directory_path() / ("drape_web_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(web);
+  std::ofstream(web / "index.html") << "<html>viewer</html>";
+  test::TestServerOptions options;
+  options.web_dir = web.string();
+  start(hanging_scene(), options);
+  test::HttpResult r = test::http_get(m_server->port(), "/");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.body, "<html>viewer</html>");
+  r = test::http_get(m_server->port(), "/health");
+  ASSERT_EQ(r.status, 200);
+  const json health = json::parse(r.body);
+  for (const char* field : {"uptime", "frame", "fps", "clients", "particles", "diverged"})
+    EXPECT_TRUE(health.contains(field)) << field;
+  EXPECT_EQ(health["particles"], 256);
+  for (const char* target : {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/..%2f..%2fetc/passwd", "//etc/passwd",
+                             "/%2E%2E%5C%2E%2E%5Cetc%5Cpasswd"}) {
+    r = test::http_get(m_server->port(), target);
+    EXPECT_EQ(r.status, 400) << target;
+    EXPECT_EQ(r.body.find("root:"), std::string::npos) << target;
+  }
+  EXPECT_EQ(test::http_get(m_server->port(), "/index.sh").status, 403);
+  EXPECT_EQ(test::http_get(m_server->port(), "/missing.html").status, 404);
+  EXPECT_EQ(test::http_get(m_server->port(), "/", "POST").status, 405);
+  std::filesystem::remove_all(web);
+}
+
+TEST_F(Server, TwentyClientsKeepTheirRateWhileOneIsStalled) {
+  start(hanging_scene(64));
+  testing::StalledClient stalled("127.0.0.1", m_server->port());
+  ASSERT_TRUE(stalled.handshake_ok());
+  std::vector<std::unique_ptr<WsTestClient>> clients;
+  for (int k = 0; k < 19; ++k) {
+    clients.push_back(connect());
+    clients.back()->set_keep_frames(false);
+  }
+  // Measure over 120 frames (2 s of simulation) once everyone is connected.
+  auto& probe = *clients.front();
+  const auto start_stats = probe.wait_json("stats", kWait, [](const json& s) { return s["clients"] == 20; });
+  ASSERT_TRUE(start_stats);
+  std::vector<std::uint64_t> before;
+  for (auto& c : clients) before.push_back(c->frames_received());
+  const std::uint32_t from = (*start_stats)["frame"];
+  const auto end_stats = probe.wait_json("stats", milliseconds(20000), [&](const json& s) {
+    return s["frame"].get<std::uint32_t>() >= from + 120;
+  });
+  ASSERT_TRUE(end_stats);
+  const std::uint32_t frames = (*end_stats)["frame"].get<std::uint32_t>() - from;
+  for (std::size_t k = 0; k < clients.size(); ++k)
+    EXPECT_GE(static_cast<double>(clients[k]->frames_received() - before[k]), 0.9 * frames) << "client " << k;
+  // The simulation kept its rate, the stalled client is flagged and its queue stayed bounded.
+  EXPECT_GE((*end_stats)["fps"].get<double>(), 54.0);
+  EXPECT_EQ((*end_stats)["lagging_clients"], 1);
+  const std::size_t frame_bytes = protocol::frame_bytes(protocol::Encoding::f32, 64 * 64);
+  EXPECT_LE((*end_stats)["send_buffered_bytes"].get<std::size_t>(), 20 * (2 * frame_bytes + (256u << 10)) + (1u << 20));
+}
+
+}  // namespace
+}  // namespace drape
