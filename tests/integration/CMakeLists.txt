@@ -2,6 +2,8 @@
 add_executable(drape_integration_tests test_server.cpp)
 target_link_libraries(drape_integration_tests PRIVATE drape_runtime drape_ws drape_ws_test_client GTest::gtest
                                                       GTest::gtest_main)
-target_compile_definitions(drape_integration_tests PRIVATE DRAPE_PROTOCOL_DIR="${PROJECT_SOURCE_DIR}/protocol")
+target_compile_definitions(drape_integration_tests PRIVATE DRAPE_PROTOCOL_DIR="${PROJECT_SOURCE_DIR}/protocol"
+                                                          DRAPE_BINARY="$<TARGET_FILE:drape>")
+add_dependencies(drape_integration_tests drape)
 drape_target_defaults(drape_integration_tests)
 gtest_discover_tests(drape_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <signal.h>
+#include <sys/wait.h>
 
 #include "frame_codec.hpp"
 #include "test_server_support.hpp"
@@ -383,6 +385,59 @@ TEST_F(Server, TwentyClientsKeepTheirRateWhileOneIsStalled) {
   EXPECT_EQ((*end_stats)["lagging_clients"], 1);
   const std::size_t frame_bytes = protocol::frame_bytes(protocol::Encoding::f32, 64 * 64);
   EXPECT_LE((*end_stats)["send_buffered_bytes"].get<std::size_t>(), 20 * (2 * frame_bytes + (256u << 10)) + (1u << 20));
+}
+
+TEST_F(Server, AnOverloadedServerCountsOverrunsAndReportsRealTimeHonestly) {
+  // 128 x 128 at 1000 frames/s: each frame needs more than its 1 ms.
+  json scene = hanging_scene(128);
+  test::TestServerOptions options;
+  options.rate = 1000;
+  start(scene, options);
+  auto c = connect();
+  c->set_keep_frames(false);
+  c->wait_json("stats", kWait);
+  const auto stats = c->wait_json("stats", kWait);
+  ASSERT_TRUE(stats);
+  EXPECT_GT((*stats)["overruns"].get<int>(), 0);
+  EXPECT_LT((*stats)["realtime_factor"].get<double>(), 0.9);
+  EXPECT_LT((*stats)["fps"].get<double>(), 900.0);
+  // Simulated time is frames / rate: no frame is silently stretched.
+  EXPECT_NEAR((*stats)["time"].get<double>(), (*stats)["frame"].get<double>() / 1000.0, 1e-9);
+}
+
+// The real executable: SIGTERM closes every client with 1001 and exits 0.
+TEST(ServeProcess, SigtermClosesClientsAndExitsCleanly) {
+  int out[2];
+  ASSERT_EQ(::pipe(out), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(out[1], 1);
+    ::close(out[0]);
+    ::execl(DRAPE_BINARY, DRAPE_BINARY, "serve", "--port", "0", "--no-web", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  // The first line names the port: "drape serve: http://127.0.0.1:PORT/ ...".
+  std::string line;
+  for (char ch; line.find('\n') == std::string::npos && ::read(out[0], &ch, 1) == 1;) line += ch;
+  const std::size_t colon = line.find("127.0.0.1:");
+  ASSERT_NE(colon, std::string::npos) << line;
+  const int port = std::stoi(line.substr(colon + 10));
+  testing::ClientEndpoint endpoint;
+  WsTestClient c(endpoint, "127.0.0.1", static_cast<std::uint16_t>(port));
+  ASSERT_TRUE(c.wait_open(kWait));
+  ASSERT_TRUE(c.wait_frame(kWait));
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  const auto closed = c.wait_closed(kWait);
+  ASSERT_TRUE(closed);
+  EXPECT_EQ(closed->code, 1001);
+  EXPECT_EQ(closed->reason, "server shutting down");
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  ::close(out[0]);
 }
 
 }  // namespace
