@@ -19,6 +19,11 @@ Applied failure(const char* error_code, std::string message, std::string field =
   a.error = ProtocolError{error_code, std::move(message), std::move(field)};
   return a;
 }
+Applied failure(ProtocolError error) {
+  Applied a;
+  a.error = std::move(error);
+  return a;
+}
 Applied success(json reply = json::object()) {
   Applied a;
   a.reply = std::move(reply);
@@ -181,11 +186,7 @@ Applied ServedWorld::apply(const protocol::Command& command) {
       return failure(code::invalid_argument, "load_scene takes exactly one of \"scene\" and \"name\"");
     const std::optional<ProtocolError> e =
         inline_scene ? load_scene(body["scene"]) : load_named_scene(body["name"].get<std::string>());
-    if (e) {
-      Applied a;
-      a.error = e;
-      return a;
-    }
+    if (e) return failure(*e);
     return success({{"scene", m_scene_name}});
   }
   if (type == "snapshot") return snapshot(command);
@@ -193,11 +194,14 @@ Applied ServedWorld::apply(const protocol::Command& command) {
   return failure(code::unknown_type, "the simulation does not handle \"" + type + "\"", "type");
 }
 
+std::vector<ClothId> ServedWorld::target_cloths(const json& body) const {
+  return body.contains("cloth") ? std::vector<ClothId>{body["cloth"].get<int>()} : m_sim->cloth_ids();
+}
+
 Applied ServedWorld::set_parameters(const protocol::Command& command) {
   const json& body = command.body;
   Simulation& sim = *m_sim;
-  const std::vector<ClothId> targets =
-      body.contains("cloth") ? std::vector<ClothId>{body["cloth"].get<int>()} : sim.cloth_ids();
+  const std::vector<ClothId> targets = target_cloths(body);
   // Check every target before changing any: all or nothing.
   std::vector<std::pair<ClothSpec, protocol::ClothLabel>> updated;
   for (ClothId id : targets) {
@@ -209,11 +213,7 @@ Applied ServedWorld::set_parameters(const protocol::Command& command) {
     } else {
       protocol::apply_parameters(body, spec, label);
     }
-    if (auto e = spec_error(spec, targets.size() > 1 ? "cloth " + std::to_string(id) + ": " : "")) {
-      Applied a;
-      a.error = e;
-      return a;
-    }
+    if (auto e = spec_error(spec, targets.size() > 1 ? "cloth " + std::to_string(id) + ": " : "")) return failure(*e);
     updated.emplace_back(spec, label);
   }
   for (std::size_t k = 0; k < targets.size(); ++k) {
@@ -230,19 +230,14 @@ Applied ServedWorld::set_parameters(const protocol::Command& command) {
 Applied ServedWorld::reset(const protocol::Command& command) {
   const json& body = command.body;
   Simulation& sim = *m_sim;
-  const std::vector<ClothId> targets =
-      body.contains("cloth") ? std::vector<ClothId>{body["cloth"].get<int>()} : sim.cloth_ids();
+  const std::vector<ClothId> targets = target_cloths(body);
   std::vector<std::pair<ClothSpec, protocol::ClothLabel>> updated;
   long total = particle_count();
   for (ClothId id : targets) {
     ClothSpec spec = sim.spec(id);
     protocol::ClothLabel label = m_labels[id];
     protocol::apply_cloth_fields(body, spec, label);
-    if (auto e = spec_error(spec, targets.size() > 1 ? "cloth " + std::to_string(id) + ": " : "")) {
-      Applied a;
-      a.error = e;
-      return a;
-    }
+    if (auto e = spec_error(spec, targets.size() > 1 ? "cloth " + std::to_string(id) + ": " : "")) return failure(*e);
     total += lattice_particles(spec) - sim.model(id).particle_count();
     updated.emplace_back(spec, label);
   }
@@ -258,11 +253,7 @@ Applied ServedWorld::add_cloth(const protocol::Command& command) {
   ClothSpec spec = protocol::new_cloth_spec();
   protocol::ClothLabel label;
   protocol::apply_cloth_fields(command.body, spec, label);
-  if (auto e = spec_error(spec, "")) {
-    Applied a;
-    a.error = e;
-    return a;
-  }
+  if (auto e = spec_error(spec, "")) return failure(*e);
   const long total = particle_count() + lattice_particles(spec);
   if (total > m_limits.max_particles) return failure(code::too_many_particles, particles_text(total, m_limits.max_particles));
   const ClothId id = m_sim->add_cloth(spec);

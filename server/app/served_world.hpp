@@ -88,6 +88,8 @@ class ServedWorld {
 
  private:
   std::optional<protocol::ProtocolError> load_named_scene(const std::string& name);
+  // The cloth a command names, or every cloth when it names none.
+  std::vector<ClothId> target_cloths(const nlohmann::json& body) const;
   Applied set_parameters(const protocol::Command& command);
   Applied reset(const protocol::Command& command);
   Applied add_cloth(const protocol::Command& command);
