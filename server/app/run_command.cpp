@@ -147,12 +147,12 @@ int run_simulation(const RunOptions& o) {
   auto last_progress = start;
   long particle_steps = 0;
   for (int f = 0; f < frames; ++f) {
-    const std::vector<ClothId> diverged = world.advance(frame);
+    const std::vector<DivergenceReport> diverged = world.advance(frame);
     for (ClothId id : sim.cloth_ids())
       if (!sim.asleep(id)) particle_steps += static_cast<long>(sim.substeps_for(id, frame)) * sim.model(id).particle_count();
     if (!diverged.empty()) {
-      for (ClothId id : diverged)
-        std::printf("cloth %d diverged at t = %.4f s: %s\n", id, sim.health(id).time, sim.health(id).reason.c_str());
+      for (const DivergenceReport& d : diverged)
+        std::printf("cloth %d diverged at t = %.4f s: %s\n", d.cloth, d.time, d.reason.c_str());
       return 2;
     }
     if (frames_out.is_open()) write_frames(frames_out, world, encoding, buffer);

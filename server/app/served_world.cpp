@@ -98,14 +98,15 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
   return std::nullopt;
 }
 
-std::optional<ProtocolError> ServedWorld::load_scene_file(const std::string& path) {
+std::optional<ProtocolError> ServedWorld::load_scene_file(const std::string& path, const std::string& label) {
+  const std::string shown = label.empty() ? path : label;
   std::ifstream in(path, std::ios::binary);
-  if (!in) return ProtocolError{code::unknown_scene, "cannot read scene file " + path, ""};
+  if (!in) return ProtocolError{code::unknown_scene, "cannot read scene " + shown, ""};
   std::ostringstream text;
   text << in.rdbuf();
   json scene;
   if (auto e = protocol::check_scene_text(text.str(), scene)) {
-    e->message = path + ": " + e->message;
+    e->message = "scene " + shown + ": " + e->message;
     return e;
   }
   return load_scene(scene, std::filesystem::path(path).stem().string());
@@ -129,7 +130,7 @@ std::optional<ProtocolError> ServedWorld::load_named_scene(const std::string& na
     for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
     return ProtocolError{code::unknown_scene, "no scene named \"" + name + "\" (available: " + list + ")", "name"};
   }
-  return load_scene_file((std::filesystem::path(m_limits.scene_dir) / (name + ".json")).string());
+  return load_scene_file((std::filesystem::path(m_limits.scene_dir) / (name + ".json")).string(), "\"" + name + "\"");
 }
 
 // --- commands ---
@@ -143,7 +144,7 @@ Applied ServedWorld::apply(const protocol::Command& command) {
     return failure(code::unknown_cloth, "no cloth with id " + body["cloth"].dump(), "cloth");
 
   if (type == "get_state") {
-    Applied a = success({{"state", state_json()}});
+    Applied a = success({{"state", state_json(m_frame)}});
     a.changed = false;
     return a;
   }
@@ -277,7 +278,7 @@ Applied ServedWorld::pin_command(const protocol::Command& command) {
   if (type == "unpin" && body.value("all", false)) {
     if (body.contains("particle") || body.contains("i") || body.contains("j"))
       return failure(code::invalid_argument, "unpin takes either all: true or one particle, not both");
-    sim.unpin_all(id);
+    sim.set_pin_preset(id, PinPreset::none);
     return success();
   }
 
@@ -363,6 +364,7 @@ Applied ServedWorld::snapshot(const protocol::Command& command) {
                    "name");
   m_snapshots[name] = SavedWorld{m_sim->snapshot(), m_labels, m_scene_name};
   Applied a = success({{"name", name}});
+  a.changed = false;  // the world is as it was (the snapshot list is sent with the next change)
   return a;
 }
 
@@ -379,14 +381,19 @@ Applied ServedWorld::restore(const protocol::Command& command) {
 
 // --- frames ---
 
-std::vector<ClothId> ServedWorld::advance(double frame_duration) {
+std::vector<DivergenceReport> ServedWorld::advance(double frame_duration) {
   Simulation& sim = *m_sim;
   std::map<ClothId, bool> was_asleep;
   for (ClothId id : sim.cloth_ids()) was_asleep[id] = sim.asleep(id);
   m_last_report = sim.advance(frame_duration);
   if (m_steps_left > 0) --m_steps_left;
   ++m_frame;
-  for (ClothId id : m_last_report.diverged) sim.restore_last_good(id);
+  std::vector<DivergenceReport> reports;
+  for (ClothId id : m_last_report.diverged) {
+    const ClothHealth& health = sim.health(id);
+    reports.push_back({id, health.time, health.reason, health.divergence_count});
+    sim.restore_last_good(id);
+  }
   if (!m_last_report.diverged.empty()) {
     m_paused = true;
     m_steps_left = 0;
@@ -400,7 +407,7 @@ std::vector<ClothId> ServedWorld::advance(double frame_duration) {
   for (ClothId id : m_last_report.diverged)
     for (ClothFrame& f : m_frame_cloths)
       if (f.id == id) f.flags |= protocol::kFlagDiverged;
-  return m_last_report.diverged;
+  return reports;
 }
 
 void ServedWorld::set_executor(Executor* executor) {
@@ -421,7 +428,7 @@ long ServedWorld::particle_count() const {
   return n;
 }
 
-json ServedWorld::state_json() const {
+json ServedWorld::state_json(std::uint32_t shown_at) const {
   const Simulation& sim = *m_sim;
   json cloths = json::array();
   for (ClothId id : sim.cloth_ids()) cloths.push_back(protocol::cloth_json(sim, id, m_labels.at(id)));
@@ -430,8 +437,7 @@ json ServedWorld::state_json() const {
   json snapshots = json::array();
   for (const auto& entry : m_snapshots) snapshots.push_back(entry.first);
   return {{"type", "state"},
-          {"frame", m_frame},
-          {"time", sim.time()},
+          {"frame", shown_at},
           {"paused", m_paused},
           {"steps_left", m_steps_left},
           {"scene", m_scene_name},

@@ -29,6 +29,14 @@ struct Applied {
   bool changed = false;                              // the state message changed
 };
 
+// A divergence the core detected, as it was before the cloth was put back.
+struct DivergenceReport {
+  ClothId cloth = 0;
+  double time = 0.0;  // s
+  std::string reason;
+  int count = 0;  // divergences of this cloth so far
+};
+
 // One cloth's share of a frame.
 struct ClothFrame {
   ClothId id = 0;
@@ -42,8 +50,8 @@ class ServedWorld {
 
   // A scene checked by protocol::check_object(scene_def()); replaces the world on success.
   std::optional<protocol::ProtocolError> load_scene(const nlohmann::json& scene, const std::string& name = "");
-  // Reads, checks and loads a scene file.
-  std::optional<protocol::ProtocolError> load_scene_file(const std::string& path);
+  // Reads, checks and loads a scene file; errors name it by `label` (default: the path).
+  std::optional<protocol::ProtocolError> load_scene_file(const std::string& path, const std::string& label = "");
 
   // Applies a checked command (any type but subscribe) between frames.
   Applied apply(const protocol::Command& command);
@@ -53,8 +61,8 @@ class ServedWorld {
   bool paused() const { return m_paused; }
 
   // Advances one frame of 1 / rate seconds. Cloths that diverge are put back to their last
-  // good state and the world pauses; their ids are returned.
-  std::vector<ClothId> advance(double frame_duration);
+  // good state and the world pauses; what the core reported of each is returned.
+  std::vector<DivergenceReport> advance(double frame_duration);
   // Starts a new frame without advancing (after a change while paused).
   void next_frame_index() { ++m_frame; }
 
@@ -74,8 +82,9 @@ class ServedWorld {
   long particle_count() const;
   const std::string& scene_name() const { return m_scene_name; }
 
-  // Messages of the current state (PROTOCOL.md, "state" and "topology").
-  nlohmann::json state_json() const;
+  // The state message (PROTOCOL.md, "state"); `shown_at` is the index of the first frame that
+  // shows this state.
+  nlohmann::json state_json(std::uint32_t shown_at) const;
   // Topologies that changed since the last call (new cloths, new grid sizes), and ids of
   // cloths removed since then.
   struct TopologyChanges {

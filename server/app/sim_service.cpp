@@ -45,7 +45,7 @@ SimService::~SimService() { stop(); }
 void SimService::start() {
   m_started = Clock::now();
   m_window = Window{m_started};
-  publish_world();
+  publish_world(m_world.frame());
   m_world.mark_all_moved();
   publish_frame();
   m_thread = std::thread([this] { run(); });
@@ -102,7 +102,7 @@ void SimService::run() {
         if (m_stop) return;
         if (!m_queue.empty()) {
           lock.unlock();
-          changed = apply_queued() || changed;
+          changed = apply_queued() || changed;  // the state is sent at once, before the replies
           lock.lock();
           continue;
         }
@@ -130,18 +130,16 @@ void SimService::run() {
       }
     }
 
+    // Every published frame has a new index: a change (or a joiner's refresh) while paused is
+    // published at once as a frame that does not advance the clock.
     if (!m_world.running()) {
-      if (changed) {
-        publish_world();
-        m_world.next_frame_index();
-        m_world.mark_all_moved();
-      }
+      m_world.next_frame_index();
+      m_world.mark_all_moved();
       publish_frame();
       continue;
     }
-    if (changed) publish_world();
     const Clock::time_point begin = Clock::now();
-    const std::vector<ClothId> diverged = m_world.advance(1.0 / m_options.rate);
+    const std::vector<DivergenceReport> diverged = m_world.advance(1.0 / m_options.rate);
     const Clock::time_point end = Clock::now();
     ++k;
     ++m_frames_advanced;
@@ -151,10 +149,11 @@ void SimService::run() {
     m_window.max_substeps = std::max(m_window.max_substeps, m_world.last_report().substeps);
     publish_frame();
     if (!diverged.empty()) report_divergence(diverged);
-    if (!m_world.running()) publish_world();  // a step command finished, or a divergence paused it
+    if (!m_world.running()) publish_world(m_world.frame());  // a step finished, or a divergence paused it
+    // Already past the next frame's due time: count it and make the next frame due now.
     if (end > t0 + period * static_cast<long>(k + 1)) {
       ++m_overruns;
-      t0 = end - period * static_cast<long>(k);
+      t0 = end - period * static_cast<long>(k + 1);
     }
   }
 }
@@ -168,6 +167,7 @@ bool SimService::apply_queued() {
       if (--m_queued_per_client[q.client] == 0) m_queued_per_client.erase(q.client);
   }
   bool changed = false;
+  std::vector<std::pair<net::ClientId, std::string>> replies;
   for (Queued& q : batch) {
     Applied applied;
     try {
@@ -178,15 +178,20 @@ bool SimService::apply_queued() {
     }
     if (applied.changed) m_world.mark_all_moved();
     changed = changed || applied.changed;
+    // A change shows from the next frame; anything else reflects the current one.
+    const std::uint32_t frame = applied.changed ? m_world.frame() + 1 : m_world.frame();
     if (!q.command.id.is_null() || applied.error)
-      m_output.reply(q.client, reply_text(q.command.id, q.command.type(), m_world.frame() + 1, applied));
+      replies.emplace_back(q.client, reply_text(q.command.id, q.command.type(), frame, applied));
   }
+  // A client that has its reply has the state that reflects it (and so does any later joiner).
+  if (changed) publish_world(m_world.frame() + 1);
+  for (auto& [client, text] : replies) m_output.reply(client, std::move(text));
   return changed;
 }
 
-void SimService::publish_world() {
+void SimService::publish_world(std::uint32_t shown_at) {
   net::WorldUpdate update;
-  update.state = m_world.state_json().dump();
+  update.state = m_world.state_json(shown_at).dump();
   ServedWorld::TopologyChanges topology = m_world.take_topology_changes();
   update.topologies = std::move(topology.changed);
   update.removed = std::move(topology.removed);
@@ -225,19 +230,18 @@ void SimService::publish_frame() {
   if (!frames->f32.empty() || !frames->q16.empty()) m_output.frames(std::move(frames));
 }
 
-void SimService::report_divergence(const std::vector<ClothId>& ids) {
-  const Simulation& sim = m_world.simulation();
-  for (ClothId id : ids) {
+void SimService::report_divergence(const std::vector<DivergenceReport>& reports) {
+  for (const DivergenceReport& d : reports) {
     ++m_divergences;
-    const ClothHealth& health = sim.health(id);
     json event{{"type", "event"},
                {"event", "diverged"},
-               {"cloth", id},
+               {"cloth", d.cloth},
                {"frame", m_world.frame()},
-               {"time", health.time},
-               {"count", health.divergence_count},
-               {"message", "cloth " + std::to_string(id) + " diverged (" + health.reason +
-                               "); it was put back to its last good frame and the simulation paused"}};
+               {"time", d.time},
+               {"reason", d.reason},
+               {"count", d.count},
+               {"message", "cloth " + std::to_string(d.cloth) + " diverged at t = " + std::to_string(d.time) +
+                               " s (" + d.reason + "); it was put back to its last good frame and the simulation paused"}};
     m_output.broadcast(event.dump());
   }
 }

@@ -48,11 +48,11 @@ class SimService : public net::CommandSink {
   using Clock = std::chrono::steady_clock;
 
   void run();
-  bool apply_queued();  // true if the world changed
-  void publish_world();
+  bool apply_queued();  // true if the world changed; sends the new state, then the replies
+  void publish_world(std::uint32_t shown_at);  // index of the first frame showing this state
   void publish_frame();
   void publish_stats(Clock::time_point now);
-  void report_divergence(const std::vector<ClothId>& ids);
+  void report_divergence(const std::vector<DivergenceReport>& reports);
 
   ServedWorld& m_world;
   ServiceOptions m_options;

@@ -18,8 +18,9 @@
 //       64        payload
 // f32: n x 3 float32, particle k's x, y, z at 64 + 12 k (a Float32Array over the buffer).
 // q16: n x 3 uint16, q = round((x - lo) / (hi - lo) * 65535) per axis (0 where hi = lo),
-//      decoded as lo + q (hi - lo) / 65535; zero-padded to a multiple of 4 bytes. The decoded
-//      position is within (hi - lo) / 131070 of the float32 position on each axis.
+//      decoded as lo + q (hi - lo) / 65535; zero-padded to a multiple of 4 bytes. On each axis
+//      the decoded position is within (hi - lo) / 131070 of the simulated position, plus the
+//      float32 rounding of the decoded value (2^-24 of its magnitude).
 // The bounds enclose every position: lo is rounded down and hi up to float32.
 
 #include <cstdint>

@@ -28,13 +28,22 @@ std::string range_text(const Field& f) {
   return "in " + std::string(f.exclusive_min ? "(" : "[") + describe(f.min) + ", " + describe(f.max) + "]";
 }
 
-std::optional<ProtocolError> check_number(const json& v, const Field& f, const std::string& path, bool integral) {
-  if (!v.is_number() || (integral && !v.is_number_integer())) {
-    // 2.0 is accepted as an integer: JSON does not distinguish them.
-    if (!(integral && v.is_number_float() && std::isfinite(v.get<double>()) &&
-          v.get<double>() == std::floor(v.get<double>())))
-      return error(code::wrong_type, path, std::string("must be ") + (integral ? "an integer" : "a number"));
-  }
+// Characters (Unicode code points) of a UTF-8 string: bytes that do not continue a sequence.
+std::size_t characters(const std::string& s) {
+  std::size_t n = 0;
+  for (unsigned char c : s) n += (c & 0xC0) != 0x80 ? 1 : 0;
+  return n;
+}
+
+bool integral(const json& v) {
+  return v.is_number_integer() ||
+         (v.is_number_float() && std::isfinite(v.get<double>()) && v.get<double>() == std::floor(v.get<double>()));
+}
+
+std::optional<ProtocolError> check_number(const json& v, const Field& f, const std::string& path, bool whole) {
+  // 2.0 is accepted as an integer: JSON does not distinguish them.
+  if (!v.is_number() || (whole && !integral(v)))
+    return error(code::wrong_type, path, std::string("must be ") + (whole ? "an integer" : "a number"));
   const double x = v.get<double>();
   if (!std::isfinite(x)) return error(code::out_of_range, path, "must be finite");
   const bool below = f.exclusive_min ? !(x > f.min) : !(x >= f.min);
@@ -65,7 +74,7 @@ std::optional<ProtocolError> check_field(const json& v, const Field& f, const st
       return std::nullopt;
     case Kind::string:
       if (!v.is_string()) return error(code::wrong_type, path, "must be a string");
-      if (v.get_ref<const std::string&>().empty() || static_cast<double>(v.get_ref<const std::string&>().size()) > f.max)
+      if (v.get_ref<const std::string&>().empty() || static_cast<double>(characters(v.get_ref<const std::string&>())) > f.max)
         return error(code::out_of_range, path, "must have 1 to " + describe(f.max) + " characters");
       return std::nullopt;
     case Kind::choice: {
@@ -88,8 +97,8 @@ std::optional<ProtocolError> check_field(const json& v, const Field& f, const st
         if (auto e = check_object(v[k], *f.object, path + "[" + std::to_string(k) + "]")) return e;
       return std::nullopt;
     case Kind::id:
-      if (v.is_number_integer()) return std::nullopt;
-      if (v.is_string() && v.get_ref<const std::string&>().size() <= kMaxIdLength) return std::nullopt;
+      if (v.is_number() && integral(v)) return std::nullopt;
+      if (v.is_string() && characters(v.get_ref<const std::string&>()) <= kMaxIdLength) return std::nullopt;
       return error(code::wrong_type, path,
                    "must be an integer or a string of at most " + std::to_string(kMaxIdLength) + " characters");
     case Kind::steps_or_auto:

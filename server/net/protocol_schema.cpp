@@ -295,7 +295,9 @@ std::vector<ObjectDef> build_messages() {
                              std::vector<Field>{required(vec3("target", "m", "where to drag the particle", 1e4))})));
   m.push_back(message("release", "Lets go of a grabbed particle.",
                       concat(std::vector<Field>{cloth_target()}, particle_selector())));
-  m.push_back(message("subscribe", "Chooses this connection's frame stream.",
+  m.push_back(message("subscribe",
+                      "Chooses this connection's frame stream. Omitted fields keep their values; a connection "
+                      "starts at the server's rate, f32, with frames.",
                       {positive("rate", "1/s", "frames per second at most (capped at the server's rate)", 1e3),
                        choice("encoding", "position encoding of binary frames", encoding_names(), "f32"),
                        boolean("frames", "false: no binary frames, only JSON messages", "true")}));

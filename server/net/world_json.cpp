@@ -137,7 +137,7 @@ std::array<double, 4> quaternion_from_rotation(const Mat3& r) {
 
 json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
   const ClothSpec& spec = sim.spec(id);
-  const ClothHealth& health = sim.health(id);
+  const ClothHealth& health = sim.health(id);  // divergences so far (a diverged cloth is put back at once)
   json pinned = json::array();
   for (const Pin& pin : sim.pins(id)) {
     json p{{"particle", pin.particle}, {"position", vec_json(pin.position)}, {"velocity", vec_json(pin.velocity)}};
@@ -165,8 +165,6 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
              {"coefficient", spec.forces.wind.coefficient}}},
            {"pins", pin_preset_name(spec.pins)},
            {"pinned", std::move(pinned)},
-           {"asleep", sim.asleep(id)},
-           {"diverged", health.diverged},
            {"divergence_count", health.divergence_count}};
   if (!label.name.empty()) out["name"] = label.name;
   if (spec.areal_density > 0) out["areal_density"] = spec.areal_density;

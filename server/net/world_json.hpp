@@ -3,7 +3,8 @@
 // structs, and the core's state written out as state, topology and stats messages.
 //
 // Field names are those of protocol_schema.hpp, so a cloth or obstacle object taken from a
-// state message can be sent back in a command. Every apply_* function takes a body that
+// state message, less its read-only fields (id, pinned, divergence_count; material "custom"),
+// can be sent back in a command. Every apply_* function takes a body that
 // check_object() accepted and reads only the fields present; it never throws on such input.
 
 #include <nlohmann/json.hpp>

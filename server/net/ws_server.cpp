@@ -41,16 +41,22 @@ std::string error_reply(const json& id, const std::string& command, const protoc
   return reply.dump();
 }
 
+using Clock = std::chrono::steady_clock;
+constexpr auto kFlushInterval = std::chrono::milliseconds(20);  // retry of held-back frames
+
 struct Client {
   ClientId id = 0;
   Hdl hdl;
-  double rate = 0.0;  // frames/s
+  double rate = 0.0;              // frames/s asked for, at most the server's rate
+  double next_index = 0.0;        // frame index from which the next frame may go
+  Clock::duration interval{};     // 1 / rate when below the server's rate, else 0 (no limit)
+  Clock::time_point last_sent{};  // when frames last went out
   protocol::Encoding encoding = protocol::Encoding::f32;
   bool frames = true;
-  double credit = 1.0;  // frames this client may be sent now (rate limiting)
   bool lagging = false;
   std::uint64_t skipped = 0;
   std::map<ClothId, MessagePtr> pending;  // newest unsent frame of each cloth
+  json subscribe_reply;                   // held until the first frame of a new subscription goes out
 };
 
 }  // namespace
@@ -67,13 +73,17 @@ struct WsServer::Impl {
   std::unique_ptr<asio::signal_set> signals;
   Audience audience;
 
-  // What a late joiner is sent: the newest state, topologies and frames.
+  // What a late joiner is sent: the newest state and topologies (its frames come with the
+  // refresh it asks the simulation for).
   MessagePtr state;
   std::map<ClothId, MessagePtr> topologies;
-  std::map<ClothId, MessagePtr> last_f32, last_q16;
   std::uint32_t last_frame = 0;
+  Clock::duration frame_period;
+  std::unique_ptr<asio::steady_timer> flush_timer;
 
-  explicit Impl(ServerOptions o) : options(std::move(o)) {}
+  explicit Impl(ServerOptions o)
+      : options(std::move(o)),
+        frame_period(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / options.rate))) {}
 
   Server::connection_ptr connection(const Hdl& hdl) {
     websocketpp::lib::error_code ec;
@@ -166,8 +176,7 @@ struct WsServer::Impl {
     send_text(c, hello.dump());
     if (state) send(c, state);
     for (const auto& entry : topologies) send(c, entry.second);
-    for (const auto& entry : last_f32) send(c, entry.second);
-    update_audience(true);
+    update_audience(true);  // the next frame carries every cloth
   }
 
   void on_close(Hdl hdl) {
@@ -194,23 +203,38 @@ struct WsServer::Impl {
       send_text(client, error_reply(id, type, {protocol::code::busy, "too many commands queued; wait for replies", ""}));
   }
 
+  // Omitted fields keep their values. A new encoding, or frames turned back on, needs every
+  // cloth's current frame: the reply then waits for that frame, and carries its index.
   void subscribe(Client& client, const protocol::Command& command) {
     const json& body = command.body;
     const protocol::Encoding before = client.encoding;
     const bool had_frames = client.frames;
-    client.rate = std::min(body.value("rate", options.rate), options.rate);
+    if (body.contains("rate")) {
+      client.rate = std::min(body["rate"].get<double>(), options.rate);
+      client.interval = client.rate < options.rate ? std::chrono::duration_cast<Clock::duration>(
+                                                         std::chrono::duration<double>(1.0 / client.rate))
+                                                   : Clock::duration::zero();
+    }
     if (body.contains("encoding")) client.encoding = *protocol::parse_encoding(body["encoding"].get<std::string>());
-    client.frames = body.value("frames", true);
-    client.pending.clear();
-    client.credit = 1.0;
-    if (!command.id.is_null()) {
-      json reply{{"type", "reply"},     {"id", command.id},
-                 {"ok", true},          {"command", "subscribe"},
-                 {"frame", last_frame + 1}, {"rate", client.rate},
-                 {"encoding", protocol::encoding_name(client.encoding)}, {"frames", client.frames}};
+    if (body.contains("frames")) client.frames = body["frames"].get<bool>();
+    client.next_index = 0.0;
+    client.last_sent = Clock::time_point{};
+    const bool refresh = client.frames && (client.encoding != before || !had_frames);
+    if (refresh) client.pending.clear();
+    json reply{{"type", "reply"},
+               {"id", command.id},
+               {"ok", true},
+               {"command", "subscribe"},
+               {"rate", client.rate},
+               {"encoding", protocol::encoding_name(client.encoding)},
+               {"frames", client.frames}};
+    if (refresh) {
+      client.subscribe_reply = std::move(reply);
+    } else if (!command.id.is_null()) {
+      reply["frame"] = last_frame + 1;
       send_text(client, reply.dump());
     }
-    update_audience(client.encoding != before || (client.frames && !had_frames));
+    update_audience(refresh);
   }
 
   void on_http(Hdl hdl) {
@@ -244,11 +268,7 @@ struct WsServer::Impl {
       topologies[id] = prepared(std::move(text), Opcode::text);
       changed.push_back(topologies[id]);
     }
-    for (ClothId id : update.removed) {
-      topologies.erase(id);
-      last_f32.erase(id);
-      last_q16.erase(id);
-    }
+    for (ClothId id : update.removed) topologies.erase(id);
     for (auto& entry : clients) {
       Client& c = entry.second;
       for (ClothId id : update.removed) c.pending.erase(id);
@@ -260,40 +280,72 @@ struct WsServer::Impl {
   void on_frames(FrameSet& set) {
     last_frame = set.frame;
     std::vector<std::pair<ClothId, MessagePtr>> f32, q16;
-    for (auto& [id, bytes] : set.f32) f32.emplace_back(id, last_f32[id] = prepared(std::move(bytes), Opcode::binary));
-    for (auto& [id, bytes] : set.q16) q16.emplace_back(id, last_q16[id] = prepared(std::move(bytes), Opcode::binary));
+    for (auto& [id, bytes] : set.f32) f32.emplace_back(id, prepared(std::move(bytes), Opcode::binary));
+    for (auto& [id, bytes] : set.q16) q16.emplace_back(id, prepared(std::move(bytes), Opcode::binary));
+    const Clock::time_point now = Clock::now();
     for (auto& entry : clients) {
       Client& c = entry.second;
       if (!c.frames) continue;
       for (const auto& [id, msg] : c.encoding == protocol::Encoding::f32 ? f32 : q16) c.pending[id] = msg;
-      c.credit = std::min(c.credit + c.rate / options.rate, 2.0);
-      if (!c.pending.empty() && c.credit >= 1.0) deliver(c);
+      try_deliver(c, now);
     }
     update_audience(false);
   }
 
-  // Sends the client's pending frames unless its buffer already holds about two frames.
-  void deliver(Client& c) {
+  // Frames held back by a client's rate or a full buffer go out as soon as they may, even when
+  // no new frame comes (a paused server).
+  void schedule_flush() {
+    flush_timer->expires_after(kFlushInterval);
+    flush_timer->async_wait([this](const asio::error_code& error) {
+      if (error || shutting_down) return;
+      const Clock::time_point now = Clock::now();
+      for (auto& entry : clients) try_deliver(entry.second, now);
+      schedule_flush();
+    });
+  }
+
+  // Delivers a client's pending frames if its rate allows it now. The rate counts frame
+  // indices (a client at 10 of 60 frames/s gets every sixth frame, whatever the jitter of their
+  // arrival); a client that has waited a whole interval and a period more also gets its
+  // frames, so changes made while paused (a few new indices) still reach it.
+  void try_deliver(Client& c, Clock::time_point now) {
+    if (c.pending.empty()) return;
+    const bool index_due = last_frame >= c.next_index;
+    const bool waited = now >= c.last_sent + c.interval + frame_period;
+    if (!index_due && !waited) return;
+    if (!deliver(c)) return;
+    const double step = options.rate / c.rate;
+    c.next_index = std::max(c.next_index + step, last_frame + step - 0.5);
+    c.last_sent = now;
+  }
+
+  // Sends the client's pending frames unless its buffer already holds about two frames;
+  // returns whether they were sent.
+  bool deliver(Client& c) {
     Server::connection_ptr con = connection(c.hdl);
-    if (!con) return;
+    if (!con) return false;
     std::size_t bytes = 0;
     for (const auto& entry : c.pending) bytes += entry.second->get_payload().size();
     if (con->get_buffered_amount() > std::max(2 * bytes, kMinFrameBufferCap)) {
       ++c.skipped;
-      c.credit = std::min(c.credit, 1.0);
       if (!c.lagging) {
         c.lagging = true;
         send_text(c, json{{"type", "lagging"}, {"lagging", true}, {"skipped", c.skipped}}.dump());
       }
-      return;
+      return false;
+    }
+    if (!c.subscribe_reply.is_null()) {
+      c.subscribe_reply["frame"] = last_frame;
+      if (!c.subscribe_reply["id"].is_null()) send_text(c, c.subscribe_reply.dump());
+      c.subscribe_reply = nullptr;
     }
     for (const auto& entry : c.pending) send(c, entry.second);
     c.pending.clear();
-    c.credit -= 1.0;
     if (c.lagging) {
       c.lagging = false;
       send_text(c, json{{"type", "lagging"}, {"lagging", false}, {"skipped", c.skipped}}.dump());
     }
+    return true;
   }
 
   void do_shutdown() {
@@ -302,6 +354,7 @@ struct WsServer::Impl {
     websocketpp::lib::error_code ec;
     server.stop_listening(ec);
     if (signals) signals->cancel();
+    if (flush_timer) flush_timer->cancel();
     for (const auto& entry : clients) close(entry.first, websocketpp::close::status::going_away, "server shutting down");
   }
 };
@@ -351,6 +404,8 @@ void WsServer::listen() {
   m.server.start_accept(ec);
   if (ec) throw std::runtime_error("cannot accept connections: " + ec.message());
   m.port = m.server.get_local_endpoint(ec).port();
+  m.flush_timer = std::make_unique<asio::steady_timer>(m.server.get_io_service());
+  m.schedule_flush();
   if (m.options.handle_signals) {
     m.signals = std::make_unique<asio::signal_set>(m.server.get_io_service(), SIGINT, SIGTERM);
     m.signals->async_wait([this](const asio::error_code& error, int) {

@@ -248,6 +248,33 @@ TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   for (const testing::Received& m : c->take_all()) EXPECT_FALSE(m.binary) << "no frames after frames: false";
 }
 
+TEST_F(Server, ASlowSubscriberStillSeesChangesMadeWhilePaused) {
+  start();
+  auto c = connect();
+  ok(*c, {{"type", "subscribe"}, {"rate", 2}});
+  ok(*c, {{"type", "pause"}});
+  const std::uint32_t at = ok(*c, {{"type", "reset"}, {"cloth", 0}, {"nx", 4}, {"ny", 4}})["frame"];
+  const auto frame = c->wait_frame(kWait, [](const protocol::DecodedFrame& f) { return f.header.vertex_count == 16; });
+  ASSERT_TRUE(frame) << "the change made while paused must reach a 2 frames/s client";
+  EXPECT_GE(frame->header.frame, at);
+}
+
+TEST_F(Server, ALateJoinerGetsFramesThatMatchItsTopology) {
+  start();
+  auto q16 = connect();
+  ok(*q16, {{"type", "subscribe"}, {"encoding", "q16"}});
+  ok(*q16, {{"type", "reset"}, {"cloth", 0}, {"nx", 5}, {"ny", 3}});
+  frame_at_least(*q16, 0);
+  auto late = connect();
+  const auto topology = late->wait_json("topology", kWait);
+  ASSERT_TRUE(topology);
+  EXPECT_EQ((*topology)["nx"], 5);
+  const auto first = late->wait_frame(kWait);
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->header.vertex_count, 15u);
+  EXPECT_EQ(first->header.encoding, protocol::Encoding::f32);
+}
+
 TEST_F(Server, SnapshotRestoreAndScenes) {
   start();
   auto c = connect();

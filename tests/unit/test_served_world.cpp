@@ -66,11 +66,11 @@ TEST(ServedWorld, MaterialAndParametersReachTheCore) {
   world->apply(command({{"type", "set_material"}, {"preset", "rubber"}}));
   EXPECT_EQ(world->simulation().spec(0).material.structural.stiffness,
             material_preset("rubber")->structural.stiffness);
-  EXPECT_EQ(world->state_json()["cloths"][0]["material"], "rubber");
+  EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["material"], "rubber");
   world->apply(command({{"type", "set_params"}, {"shear", {{"stiffness", 123}}}, {"particle_mass", 0.004}}));
   EXPECT_EQ(world->simulation().spec(0).material.shear.stiffness, 123);
   EXPECT_EQ(world->simulation().model(0).mass, 0.004);
-  EXPECT_EQ(world->state_json()["cloths"][0]["material"], "custom");
+  EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["material"], "custom");
 }
 
 TEST(ServedWorld, ResetRebuildsWithNewResolutionAndReportsTheTopology) {
@@ -141,6 +141,7 @@ TEST(ServedWorld, PinsHoldGrabsDragAndBadParticlesAreRefused) {
   ASSERT_FALSE(world->apply(command({{"type", "release"}, {"cloth", 0}, {"particle", 15}})).error);
   ASSERT_FALSE(world->apply(command({{"type", "unpin"}, {"cloth", 0}, {"all", true}})).error);
   EXPECT_TRUE(sim.pins(0).empty());
+  EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["pins"], "none");
 }
 
 TEST(ServedWorld, ObstaclesAreAddedChangedAndRemoved) {
@@ -151,7 +152,7 @@ TEST(ServedWorld, ObstaclesAreAddedChangedAndRemoved) {
   const int id = add.reply["obstacle"];
   const Obstacle& box = world->simulation().obstacle(id);
   EXPECT_NEAR(box.rotation(1, 0), 1.0, 1e-6);  // local x turned onto world y
-  const json state = world->state_json();
+  const json state = world->state_json(world->frame());
   EXPECT_NEAR(state["obstacles"][0]["orientation"][2].get<double>(), 0.7071068, 1e-6);
 
   expect_error(world->apply(command({{"type", "update_obstacle"}, {"obstacle", id}, {"static_friction", 0.1},
@@ -189,7 +190,7 @@ TEST(ServedWorld, ScenesLoadByNameOnlyFromTheSceneDirectory) {
   const Applied a = world->apply(command({{"type", "load_scene"}, {"name", "materials"}}));
   ASSERT_FALSE(a.error) << a.error->message;
   EXPECT_EQ(world->simulation().cloth_ids().size(), 4u);
-  EXPECT_EQ(world->state_json()["cloths"][1]["name"], "silk");
+  EXPECT_EQ(world->state_json(world->frame())["cloths"][1]["name"], "silk");
   for (const char* name : {"../scenes/nail", "nothing", "/etc/passwd"})
     expect_error(world->apply(command({{"type", "load_scene"}, {"name", name}})), code::unknown_scene);
   expect_error(world->apply(command({{"type", "load_scene"}})), code::invalid_argument);
@@ -254,33 +255,36 @@ TEST(ServedWorld, DivergenceIsReportedRestoredAndPauses) {
   ASSERT_FALSE(world->apply(command({{"type", "set_integrator"}, {"method", "explicit_euler"}, {"dt", 0.01},
                                      {"auto_dt", false}}))
                    .error);
-  std::vector<ClothId> diverged;
+  std::vector<DivergenceReport> diverged;
   for (int f = 0; f < 120 && diverged.empty(); ++f) diverged = world->advance(kFrame);
-  ASSERT_EQ(diverged, std::vector<ClothId>{0});
+  ASSERT_EQ(diverged.size(), 1u);
+  EXPECT_EQ(diverged[0].cloth, 0);
+  EXPECT_EQ(diverged[0].count, 1);
+  EXPECT_FALSE(diverged[0].reason.empty()) << "the reason is kept from before the cloth was put back";
   EXPECT_TRUE(world->paused());
   EXPECT_TRUE(world->simulation().positions(0).allFinite());
   EXPECT_FALSE(world->simulation().health(0).diverged);
   EXPECT_EQ(world->simulation().health(0).divergence_count, 1);
-  EXPECT_EQ(world->state_json()["cloths"][0]["divergence_count"], 1);
+  EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["divergence_count"], 1);
   ASSERT_EQ(world->frame_cloths().size(), 1u);
   EXPECT_EQ(world->frame_cloths()[0].flags & protocol::kFlagDiverged, protocol::kFlagDiverged);
 }
 
 TEST(ServedWorld, StateMessageCarriesEveryParameter) {
   auto world = world_with(hanging_scene());
-  const json state = world->state_json();
+  const json state = world->state_json(world->frame());
   EXPECT_EQ(state["type"], "state");
   EXPECT_EQ(state["integrator"]["method"], "rk4");
   EXPECT_EQ(state["integrator"]["substeps"], "auto");
   const json& cloth = state["cloths"][0];
   for (const char* field : {"id", "material", "width", "height", "nx", "ny", "origin", "u_axis", "v_axis",
                             "particle_mass", "structural", "shear", "flex", "gravity", "damping", "wind", "pins",
-                            "pinned", "asleep", "diverged"})
+                            "pinned", "divergence_count"})
     EXPECT_TRUE(cloth.contains(field)) << field;
   EXPECT_EQ(cloth["pinned"].size(), 16u);
   // A cloth object from the state, less its read-only fields, is a valid reset command.
   json reset = cloth;
-  for (const char* field : {"id", "pinned", "asleep", "diverged", "divergence_count"}) reset.erase(field);
+  for (const char* field : {"id", "pinned", "divergence_count"}) reset.erase(field);
   if (reset["material"] == "custom") reset.erase("material");
   reset["type"] = "reset";
   reset["cloth"] = 0;
