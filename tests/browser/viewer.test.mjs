@@ -1,0 +1,140 @@
+// The viewer in a real browser (headless Chromium, software WebGL) against a real server.
+// Screenshots go to artifacts/browser/.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync } from 'node:fs';
+import path from 'node:path';
+
+import { clothScene, launchBrowser, repo, startServer, stopServer, waitFor } from './support.mjs';
+
+const artifacts = path.join(repo, 'artifacts/browser');
+mkdirSync(artifacts, { recursive: true });
+
+let server;
+let browser;
+let page;
+const scene = clothScene(64);
+
+// The cloth's pixels in the picture: its checker colours are the only reddish or bluish-red
+// ones on screen (background, ground and obstacles are grey). Returns count and mean x, y.
+async function clothPixels() {
+  const { width, height, data } = await page.evaluate(() => window.drape.pixels());
+  let count = 0;
+  let sx = 0;
+  let sy = 0;
+  for (let y = 0; y < height; y++) {
+    for (let x = 0; x < width; x++) {
+      const k = 4 * (y * width + x);
+      const [r, g, b] = [data[k], data[k + 1], data[k + 2]];
+      if (r > g + 25 && r > b + 25) {
+        count++;
+        sx += x / width;
+        sy += y / height;
+      }
+    }
+  }
+  return { count, x: count ? sx / count : NaN, y: count ? sy / count : NaN };
+}
+
+async function screenshot(name) {
+  await page.screenshot({ path: path.join(artifacts, `${name}.png`) });
+}
+
+// The input of the lil-gui controller labelled `name` (lil-gui labels its inputs).
+function control(name) {
+  return page.getByLabel(name, { exact: true });
+}
+
+// Types a value into a number field of the panel, as a user does.
+async function enter(name, value) {
+  await control(name).fill(String(value));
+  await control(name).press('Enter');
+}
+
+before(async () => {
+  server = await startServer(scene);
+  browser = await launchBrowser();
+  page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+  page.on('pageerror', (error) => console.error('page error:', error.message));
+  await page.goto(`http://127.0.0.1:${server.port}/`);
+});
+
+after(async () => {
+  await browser?.close();
+  if (server) await stopServer(server);
+});
+
+test('the page draws the cloth from the server\'s frames', async () => {
+  await waitFor(page, () => window.drape.counters.framesApplied > 5 && window.drape.connection === 'connected', null, 'frames');
+  const state = await page.evaluate(() => window.drape.state);
+  assert.equal(state.cloths[0].nx, 64);
+  const pixels = await clothPixels();
+  assert.ok(pixels.count > 2000, `the cloth should cover many pixels, got ${pixels.count}`);
+  await screenshot('1-cloth');
+});
+
+test('wind set in the panel blows the cloth downwind, in the frames and in the picture', async () => {
+  const before = await page.evaluate(() => window.drape.centroid(0));
+  const pictureBefore = await clothPixels();
+  await enter('direction (°)', 0); // along +x: to the right on screen
+  await enter('coefficient', 0.004);
+  await enter('wind speed (m/s)', 8);
+  await control('wind on').check();
+  await waitFor(page, () => window.drape.state.cloths[0].wind.model === 'viscous' && window.drape.state.cloths[0].wind.velocity[0] > 7,
+    null, 'the wind in the server state');
+  const x = await waitFor(page, (x0) => {
+    const c = window.drape.centroid(0);
+    return c[0] > x0 + 0.05 ? c[0] : false;
+  }, before[0], 'the cloth to move downwind');
+  assert.ok(x > before[0] + 0.05);
+  const pictureAfter = await clothPixels();
+  assert.ok(pictureAfter.x > pictureBefore.x + 0.01, `cloth pixels should move right: ${pictureBefore.x} -> ${pictureAfter.x}`);
+  assert.equal(await page.evaluate(() => window.drape.view.windArrow.visible), true);
+  await screenshot('2-wind');
+  await control('wind on').uncheck();
+  await waitFor(page, () => window.drape.state.cloths[0].wind.model === 'none', null, 'the wind off');
+});
+
+test('a sphere added from the panel appears in the state and the picture', async () => {
+  await page.getByRole('button', { name: 'add sphere' }).click();
+  await waitFor(page, () => window.drape.state.obstacles.length === 1 && window.drape.view.obstacles.size === 1, null, 'the sphere');
+  const obstacle = await page.evaluate(() => window.drape.state.obstacles[0]);
+  assert.equal(obstacle.shape, 'sphere');
+  await screenshot('3-sphere');
+});
+
+test('dragging the cloth with the mouse grabs a particle and pulls it', async () => {
+  await page.getByLabel('selected', { exact: true }).selectOption('none'); // no obstacle gizmo in the way
+  const particle = 40 * 64 + 12; // left of the middle, away from the sphere
+  await waitFor(page, () => window.drape.counters.framesApplied > 0, null, 'frames');
+  const start = await page.evaluate((k) => window.drape.particle(0, k), particle);
+  const [x, y] = await page.evaluate((k) => window.drape.screenOf(0, k), particle);
+  await page.mouse.move(x, y);
+  await page.mouse.down();
+  for (let step = 1; step <= 10; step++) await page.mouse.move(x - 15 * step, y + 4 * step);
+  const grabbed = await waitFor(page, () => window.drape.state.cloths[0].pinned.find((p) => p.target), null, 'a grab in the state');
+  assert.ok(Math.abs(grabbed.particle - particle) <= 65, `grabbed particle ${grabbed.particle}, near ${particle}`);
+  const moved = await waitFor(page, ([k, x0]) => {
+    const p = window.drape.particle(0, k);
+    return p[0] < x0 - 0.15 ? p : false;
+  }, [grabbed.particle, start[0]], 'the grabbed particle to follow the mouse to the left');
+  assert.ok(moved[0] < start[0] - 0.15);
+  await screenshot('4-grab');
+  await page.mouse.up();
+  await waitFor(page, () => !window.drape.state.cloths[0].pinned.some((p) => p.target), null, 'the release');
+});
+
+test('the page reconnects after the server restarts and shows everything again', async () => {
+  const port = server.port;
+  await stopServer(server);
+  await waitFor(page, () => window.drape.connection === 'reconnecting', null, 'the page to notice');
+  await screenshot('5-disconnected');
+  server = await startServer(scene, port);
+  await waitFor(page, () => window.drape.connection === 'connected', null, 'the reconnection');
+  const applied = await page.evaluate(() => window.drape.counters.framesApplied);
+  await waitFor(page, (n) => window.drape.counters.framesApplied > n + 5 && window.drape.state.obstacles.length === 0,
+    applied, 'frames from the new server (with its own state: no sphere)');
+  const pixels = await clothPixels();
+  assert.ok(pixels.count > 2000, `cloth pixels after reconnecting: ${pixels.count}`);
+  await screenshot('6-reconnected');
+});

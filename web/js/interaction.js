@@ -1,0 +1,124 @@
+// Mouse work on the picture: grabbing the cloth (raycast to the nearest particle, drag it on a
+// plane facing the camera, release) and moving or resizing the selected obstacle with
+// TransformControls, sending updates while dragging.
+import * as THREE from 'three';
+import { TransformControls } from 'three/addons/controls/TransformControls.js';
+import { command } from './protocol.js';
+
+const DRAG_UPDATE_MS = 1000 / 60; // at most one grab or update_obstacle per display frame
+
+export class Interaction {
+  constructor(view, connection, onSelect) {
+    this.view = view;
+    this.connection = connection;
+    this.onSelect = onSelect;
+    this.raycaster = new THREE.Raycaster();
+    this.pointer = new THREE.Vector2();
+    this.grab = null; // {cloth, particle, plane}
+    this.lastSent = 0;
+    this.selected = null; // obstacle id
+
+    this.transform = new TransformControls(view.camera, view.renderer.domElement);
+    this.transform.setSize(0.8);
+    view.scene.add(this.transform.getHelper());
+    this.transform.addEventListener('dragging-changed', (e) => {
+      view.orbit.enabled = !e.value;
+      const mesh = this.transform.object;
+      if (mesh) mesh.userData.dragging = e.value;
+      if (!e.value) this.sendObstacle(true);
+    });
+    this.transform.addEventListener('objectChange', () => this.sendObstacle(false));
+
+    const canvas = view.renderer.domElement;
+    canvas.addEventListener('pointerdown', (e) => this.pointerDown(e));
+    canvas.addEventListener('pointermove', (e) => this.pointerMove(e));
+    window.addEventListener('pointerup', () => this.pointerUp());
+  }
+
+  setPointer(event) {
+    const rect = this.view.renderer.domElement.getBoundingClientRect();
+    this.pointer.set(((event.clientX - rect.left) / rect.width) * 2 - 1, -((event.clientY - rect.top) / rect.height) * 2 + 1);
+    this.raycaster.setFromCamera(this.pointer, this.view.camera);
+  }
+
+  pointerDown(event) {
+    if (event.button !== 0 || this.transform.dragging || this.transform.axis) return;
+    this.setPointer(event);
+    const obstacleHit = this.raycaster.intersectObjects([...this.view.obstacles.values()], false)[0];
+    for (const mesh of this.view.pickables()) mesh.geometry.computeBoundingSphere();
+    const clothHit = this.raycaster.intersectObjects(this.view.pickables(), false)[0];
+    if (clothHit && (!obstacleHit || clothHit.distance <= obstacleHit.distance)) {
+      this.startGrab(clothHit);
+    } else if (obstacleHit) {
+      this.select(obstacleHit.object.userData.obstacleId);
+    }
+  }
+
+  startGrab(hit) {
+    const clothId = hit.object.userData.clothId;
+    const positions = hit.object.geometry.attributes.position.array;
+    // The nearest of the hit triangle's three particles.
+    let particle = hit.face.a;
+    let best = Infinity;
+    for (const k of [hit.face.a, hit.face.b, hit.face.c]) {
+      const d = hit.point.distanceToSquared(new THREE.Vector3(positions[3 * k], positions[3 * k + 1], positions[3 * k + 2]));
+      if (d < best) {
+        best = d;
+        particle = k;
+      }
+    }
+    const normal = this.view.camera.getWorldDirection(new THREE.Vector3()).negate();
+    this.grab = { cloth: clothId, particle, plane: new THREE.Plane().setFromNormalAndCoplanarPoint(normal, hit.point) };
+    this.view.orbit.enabled = false;
+    this.connection.post(command('grab', { cloth: clothId, particle, target: hit.point.toArray() }));
+  }
+
+  pointerMove(event) {
+    if (!this.grab) return;
+    const now = performance.now();
+    if (now - this.lastSent < DRAG_UPDATE_MS) return;
+    this.setPointer(event);
+    const target = new THREE.Vector3();
+    if (!this.raycaster.ray.intersectPlane(this.grab.plane, target)) return;
+    this.lastSent = now;
+    this.connection.post(command('grab', { cloth: this.grab.cloth, particle: this.grab.particle, target: target.toArray() }));
+  }
+
+  pointerUp() {
+    if (!this.grab) return;
+    this.connection.post(command('release', { cloth: this.grab.cloth, particle: this.grab.particle }));
+    this.grab = null;
+    this.view.orbit.enabled = true;
+  }
+
+  /** Selects an obstacle (or none) for TransformControls. */
+  select(id) {
+    this.selected = id;
+    const mesh = id === null ? null : this.view.obstacles.get(id);
+    if (mesh && mesh.userData.shape !== 'plane') this.transform.attach(mesh);
+    else this.transform.detach();
+    this.onSelect(id);
+  }
+
+  setMode(mode) {
+    this.transform.setMode(mode);
+  }
+
+  // The dragged mesh's pose and size, as update_obstacle fields.
+  sendObstacle(force) {
+    const mesh = this.transform.object;
+    if (!mesh) return;
+    const now = performance.now();
+    if (!force && now - this.lastSent < DRAG_UPDATE_MS) return;
+    this.lastSent = now;
+    const fields = { obstacle: mesh.userData.obstacleId, center: mesh.position.toArray() };
+    if (mesh.userData.shape === 'sphere') {
+      fields.radius = Math.max(1e-3, (Math.abs(mesh.scale.x) + Math.abs(mesh.scale.y) + Math.abs(mesh.scale.z)) / 3);
+      mesh.scale.setScalar(fields.radius);
+    } else {
+      fields.half_extents = mesh.scale.toArray().map((s) => Math.max(1e-3, Math.abs(s)));
+      fields.orientation = mesh.quaternion.toArray();
+    }
+    this.connection.post(command('update_obstacle', fields));
+  }
+}

@@ -1,0 +1,182 @@
+// The control panel (lil-gui): every parameter of the selected cloth, the wind, the integrator,
+// the clock, scenes, obstacles and pins. Values follow the server's state messages; a change
+// made here is sent as a command, and a refusal shows as a message.
+import GUI from 'lil-gui';
+import { command } from './protocol.js';
+
+const MATERIALS = ['canvas', 'silk', 'knit', 'rubber'];
+const METHODS = ['explicit_euler', 'symplectic_euler', 'velocity_verlet', 'rk4', 'dopri5'];
+const PIN_PRESETS = ['none', 'top_corners', 'top_edge', 'nail'];
+const WIND_MODELS = ['viscous', 'aerodynamic'];
+const DEG = Math.PI / 180;
+
+export class Panel {
+  /**
+   * @param {Connection} connection
+   * @param {Interaction} interaction
+   * @param {function(string, string)} notify notify(kind, text): kind "error", "warning" or "info"
+   */
+  constructor(connection, interaction, notify) {
+    this.connection = connection;
+    this.interaction = interaction;
+    this.notify = notify;
+    this.state = null;
+    const p = (this.params = {
+      scene: '', cloth: 0, material: 'canvas', pins: 'top_corners',
+      structural_k: 1000, structural_c: 0.1, shear_k: 1000, shear_c: 0.1, flex_k: 100, flex_c: 0.01,
+      mass: 0.001, gravity: -9.8, damping: 0,
+      wind: false, wind_model: 'viscous', wind_speed: 3, wind_azimuth: 90, wind_elevation: 0, wind_coefficient: 0.01,
+      method: 'rk4', dt: 1 / 600, auto_substeps: true, substeps: 10, tolerance: 1e-6,
+      obstacle: -1, mode: 'translate',
+      pause: () => this.send('pause'), resume: () => this.send('resume'), step: () => this.send('step', { frames: 1 }),
+      reset: () => this.send('reset', this.clothField()),
+      add_sphere: () => this.addObstacle({ shape: 'sphere', center: [0, 0.2, 0.4], radius: 0.2 }),
+      add_box: () => this.addObstacle({ shape: 'box', center: [0, -0.3, 0.4], half_extents: [0.3, 0.15, 0.3] }),
+      add_plane: () => this.addObstacle({ shape: 'plane', center: [0, -1.2, 0], normal: [0, 1, 0] }),
+      remove_obstacle: () => p.obstacle >= 0 && this.send('remove_obstacle', { obstacle: p.obstacle }),
+    });
+    const gui = (this.gui = new GUI({ title: 'Drape' }));
+    this.sceneController = gui.add(p, 'scene', ['']).name('scene').onChange((name) => name && this.send('load_scene', { name }));
+    this.clothController = gui.add(p, 'cloth', [0]).name('cloth').onChange(() => this.fromState());
+
+    const cloth = gui.addFolder('Cloth');
+    cloth.add(p, 'material', MATERIALS).name('material').onChange((preset) => this.send('set_material', { ...this.clothField(), preset }));
+    const springs = (key, label) => {
+      cloth.add(p, `${key}_k`, 1, 1e5).name(`${label} k (N/m)`).onFinishChange(() => this.sendSprings(key));
+      cloth.add(p, `${key}_c`, 0, 10).name(`${label} c (N·s/m)`).onFinishChange(() => this.sendSprings(key));
+    };
+    springs('structural', 'structural');
+    springs('shear', 'shear');
+    springs('flex', 'flex');
+    cloth.add(p, 'mass', 1e-5, 1).name('particle mass (kg)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), particle_mass: v }));
+    cloth.add(p, 'gravity', -30, 30).name('gravity y (m/s²)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), gravity: [0, v, 0] }));
+    cloth.add(p, 'damping', 0, 1).name('global damping (N·s/m)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), damping: v }));
+    cloth.add(p, 'pins', PIN_PRESETS).name('pins').onChange((preset) => this.send('pin', { cloth: p.cloth, preset }));
+    cloth.add(p, 'reset').name('reset cloth');
+
+    const wind = gui.addFolder('Wind');
+    wind.add(p, 'wind').name('wind on').onChange(() => this.sendWind());
+    wind.add(p, 'wind_model', WIND_MODELS).name('wind model').onChange(() => this.sendWind());
+    wind.add(p, 'wind_speed', 0, 40).name('wind speed (m/s)').onFinishChange(() => this.sendWind());
+    wind.add(p, 'wind_azimuth', -180, 180, 1).name('direction (°)').onFinishChange(() => this.sendWind());
+    wind.add(p, 'wind_elevation', -90, 90, 1).name('elevation (°)').onFinishChange(() => this.sendWind());
+    wind.add(p, 'wind_coefficient', 0, 5).name('coefficient').onFinishChange(() => this.sendWind());
+
+    const integrator = gui.addFolder('Integrator');
+    integrator.add(p, 'method', METHODS).name('method').onChange(() => this.sendIntegrator());
+    integrator.add(p, 'dt', 1e-6, 0.05).name('dt (s)').onFinishChange(() => this.sendIntegrator());
+    integrator.add(p, 'auto_substeps').name('auto substeps').onChange(() => this.sendIntegrator());
+    integrator.add(p, 'substeps', 1, 1000, 1).name('substeps').onFinishChange(() => this.sendIntegrator());
+    integrator.add(p, 'tolerance', 1e-10, 1e-2).name('tolerance (m)').onFinishChange(() => this.sendIntegrator());
+
+    const run = gui.addFolder('Run');
+    run.add(p, 'pause').name('pause');
+    run.add(p, 'resume').name('resume');
+    run.add(p, 'step').name('step one frame');
+
+    const obstacles = gui.addFolder('Obstacles');
+    obstacles.add(p, 'add_sphere').name('add sphere');
+    obstacles.add(p, 'add_box').name('add box');
+    obstacles.add(p, 'add_plane').name('add plane');
+    this.obstacleController = obstacles.add(p, 'obstacle', { none: -1 }).name('selected').onChange((id) => interaction.select(id >= 0 ? id : null));
+    obstacles.add(p, 'mode', ['translate', 'scale', 'rotate']).name('drag mode').onChange((mode) => interaction.setMode(mode));
+    obstacles.add(p, 'remove_obstacle').name('remove selected');
+  }
+
+  clothField() {
+    return this.state && this.state.cloths.length > 1 ? { cloth: this.params.cloth } : {};
+  }
+
+  async send(type, fields = {}) {
+    try {
+      return await this.connection.request(command(type, fields));
+    } catch (error) {
+      this.notify('error', error.message);
+      return null;
+    }
+  }
+
+  async addObstacle(fields) {
+    const reply = await this.send('add_obstacle', fields);
+    if (reply) this.interaction.select(reply.obstacle);
+  }
+
+  sendSprings(key) {
+    const p = this.params;
+    this.send('set_params', { ...this.clothField(), [key]: { stiffness: p[`${key}_k`], damping: p[`${key}_c`] } });
+  }
+
+  sendWind() {
+    const p = this.params;
+    const speed = p.wind ? p.wind_speed : 0;
+    const az = p.wind_azimuth * DEG;
+    const el = p.wind_elevation * DEG;
+    const velocity = [speed * Math.cos(el) * Math.cos(az), speed * Math.sin(el), speed * Math.cos(el) * Math.sin(az)];
+    this.send('set_params', {
+      ...this.clothField(),
+      wind: { model: p.wind ? p.wind_model : 'none', velocity, coefficient: p.wind_coefficient },
+    });
+  }
+
+  sendIntegrator() {
+    const p = this.params;
+    this.send('set_integrator', { method: p.method, dt: p.dt, substeps: p.auto_substeps ? 'auto' : Math.round(p.substeps), tolerance: p.tolerance });
+  }
+
+  /** A new state from the server: the panel shows it (leaving alone a field being edited). */
+  setState(state) {
+    this.state = state;
+    const clothIds = state.cloths.map((c) => c.id);
+    if (!clothIds.includes(this.params.cloth) && clothIds.length) this.params.cloth = clothIds[0];
+    this.clothController.options(Object.fromEntries(state.cloths.map((c) => [c.name ? `${c.id}: ${c.name}` : `${c.id}`, c.id])))
+      .onChange(() => this.fromState());
+    this.clothController.setValue(this.params.cloth);
+    this.sceneController.options(['', ...state.scenes]).onChange((name) => name && this.send('load_scene', { name }));
+    this.params.scene = state.scenes.includes(state.scene) ? state.scene : '';
+    this.sceneController.updateDisplay();
+    const obstacles = { none: -1 };
+    for (const o of state.obstacles) obstacles[`${o.id}: ${o.shape}`] = o.id;
+    if (!state.obstacles.some((o) => o.id === this.params.obstacle)) this.params.obstacle = -1;
+    this.obstacleController.options(obstacles).onChange((id) => this.interaction.select(id >= 0 ? id : null));
+    this.obstacleController.setValue(this.params.obstacle);
+    this.fromState();
+  }
+
+  fromState() {
+    const state = this.state;
+    if (!state) return;
+    const p = this.params;
+    const c = state.cloths.find((x) => x.id === p.cloth) ?? state.cloths[0];
+    const editing = document.activeElement && this.gui.domElement.contains(document.activeElement);
+    if (c && !editing) {
+      if (c.material !== 'custom') p.material = c.material;
+      p.pins = c.pins;
+      for (const key of ['structural', 'shear', 'flex']) {
+        p[`${key}_k`] = c[key].stiffness;
+        p[`${key}_c`] = c[key].damping;
+      }
+      p.mass = c.particle_mass;
+      p.gravity = c.gravity[1];
+      p.damping = c.damping;
+      const [x, y, z] = c.wind.velocity;
+      const speed = Math.hypot(x, y, z);
+      p.wind = c.wind.model !== 'none' && speed > 0;
+      if (c.wind.model !== 'none') p.wind_model = c.wind.model;
+      if (speed > 0) {
+        p.wind_speed = speed;
+        p.wind_azimuth = Math.round(Math.atan2(z, x) / DEG);
+        p.wind_elevation = Math.round(Math.asin(y / speed) / DEG);
+      }
+      p.wind_coefficient = c.wind.coefficient;
+    }
+    if (!editing) {
+      const s = state.integrator;
+      p.method = s.method;
+      p.dt = s.dt;
+      p.auto_substeps = s.substeps === 'auto';
+      if (s.substeps !== 'auto') p.substeps = s.substeps;
+      p.tolerance = s.tolerance;
+      this.gui.controllersRecursive().forEach((controller) => controller.updateDisplay());
+    }
+  }
+}
