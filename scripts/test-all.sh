@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
-#  1. Release build with warnings as errors, all tests;
+#  1. Release build with warnings as errors, all tests (C++, Python, Node, and the viewer in
+#     headless Chromium);
 #  2. AddressSanitizer + UndefinedBehaviorSanitizer build: the core, protocol and server tests
 #     (the end-to-end rate test runs in the Release build only: sanitizers slow it by design);
 #  3. Debug build, the determinism (golden hash) tests.
@@ -8,6 +9,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/install-deps.sh
+bash scripts/install-web.sh
 
 echo "== release build (warnings are errors) =="
 cmake --preset ci
@@ -18,7 +20,7 @@ echo "== AddressSanitizer + UBSan build =="
 cmake --preset asan
 cmake --build --preset asan --target drape_core_tests drape_server_tests drape_integration_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -E 'TwentyClientsKeepTheirRate'
+  ctest --preset asan -E 'TwentyClientsKeepTheirRate' -LE 'web|browser'
 
 echo "== debug build: determinism =="
 cmake --preset debug

@@ -48,6 +48,7 @@ void SimService::start() {
   publish_world(m_world.frame());
   m_world.mark_all_moved();
   publish_frame();
+  publish_stats(m_started);  // /health answers from the first request on
   m_thread = std::thread([this] { run(); });
 }
 
@@ -73,9 +74,12 @@ bool SimService::submit(net::ClientId client, protocol::Command command) {
 }
 
 void SimService::set_audience(const net::Audience& audience, bool refresh) {
-  std::lock_guard<std::mutex> lock(m_mutex);
-  m_audience = audience;
-  m_refresh = m_refresh || refresh;
+  {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_audience = audience;
+    m_refresh = m_refresh || refresh;
+  }
+  if (refresh) m_wake.notify_one();  // a paused world publishes the refresh at once
 }
 
 std::string SimService::health_json() {
@@ -91,7 +95,8 @@ void SimService::run() {
   Clock::time_point t0 = Clock::now();  // the schedule's anchor: frame k is due at t0 + k period
   std::uint64_t k = 0;
   bool was_running = m_world.running();
-  Clock::time_point next_stats = t0;
+  Clock::time_point next_stats =
+      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m_options.stats_interval));
   for (;;) {
     // Wait for the next frame's due time, applying commands as they arrive.
     bool changed = false;
@@ -178,8 +183,9 @@ bool SimService::apply_queued() {
     }
     if (applied.changed) m_world.mark_all_moved();
     changed = changed || applied.changed;
-    // A change shows from the next frame; anything else reflects the current one.
-    const std::uint32_t frame = applied.changed ? m_world.frame() + 1 : m_world.frame();
+    // After a change (this command's or an earlier one's in the batch) the world shows from the
+    // next frame; otherwise it is the current one.
+    const std::uint32_t frame = changed ? m_world.frame() + 1 : m_world.frame();
     if (!q.command.id.is_null() || applied.error)
       replies.emplace_back(q.client, reply_text(q.command.id, q.command.type(), frame, applied));
   }
@@ -204,7 +210,6 @@ void SimService::publish_frame() {
     std::lock_guard<std::mutex> lock(m_mutex);
     audience = m_audience;
   }
-  if (m_world.frame_cloths().empty()) return;
   auto frames = std::make_shared<net::FrameSet>();
   frames->frame = m_world.frame();
   const Simulation& sim = m_world.simulation();
@@ -227,7 +232,9 @@ void SimService::publish_frame() {
       protocol::encode_frame(header, *cloth.positions, frames->q16.back().second);
     }
   }
-  if (!frames->f32.empty() || !frames->q16.empty()) m_output.frames(std::move(frames));
+  // Sent even when empty (nobody wants frames, or nothing moved): the network side keeps the
+  // newest frame index for its replies.
+  if (audience.clients > 0) m_output.frames(std::move(frames));
 }
 
 void SimService::report_divergence(const std::vector<DivergenceReport>& reports) {

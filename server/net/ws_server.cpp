@@ -42,13 +42,14 @@ std::string error_reply(const json& id, const std::string& command, const protoc
 }
 
 using Clock = std::chrono::steady_clock;
-constexpr auto kFlushInterval = std::chrono::milliseconds(20);  // retry of held-back frames
+constexpr auto kFlushInterval = std::chrono::milliseconds(20);     // retry of held-back frames
+constexpr auto kHeldReplyTimeout = std::chrono::milliseconds(500);  // a subscribe reply waits at most this
 
 struct Client {
   ClientId id = 0;
   Hdl hdl;
   double rate = 0.0;              // frames/s asked for, at most the server's rate
-  double next_index = 0.0;        // frame index from which the next frame may go
+  double next_index = -1.0;       // frame index from which the next frame may go; < 0: any
   Clock::duration interval{};     // 1 / rate when below the server's rate, else 0 (no limit)
   Clock::time_point last_sent{};  // when frames last went out
   protocol::Encoding encoding = protocol::Encoding::f32;
@@ -57,6 +58,7 @@ struct Client {
   std::uint64_t skipped = 0;
   std::map<ClothId, MessagePtr> pending;  // newest unsent frame of each cloth
   json subscribe_reply;                   // held until the first frame of a new subscription goes out
+  Clock::time_point subscribe_time{};     // when it was held
 };
 
 }  // namespace
@@ -217,7 +219,7 @@ struct WsServer::Impl {
     }
     if (body.contains("encoding")) client.encoding = *protocol::parse_encoding(body["encoding"].get<std::string>());
     if (body.contains("frames")) client.frames = body["frames"].get<bool>();
-    client.next_index = 0.0;
+    client.next_index = -1.0;
     client.last_sent = Clock::time_point{};
     const bool refresh = client.frames && (client.encoding != before || !had_frames);
     if (refresh) client.pending.clear();
@@ -228,13 +230,24 @@ struct WsServer::Impl {
                {"rate", client.rate},
                {"encoding", protocol::encoding_name(client.encoding)},
                {"frames", client.frames}};
+    send_held_reply(client);  // an earlier subscribe still waiting is answered now
     if (refresh) {
       client.subscribe_reply = std::move(reply);
+      client.subscribe_time = Clock::now();
     } else if (!command.id.is_null()) {
       reply["frame"] = last_frame + 1;
       send_text(client, reply.dump());
     }
     update_audience(refresh);
+  }
+
+  // Answers a held subscribe reply with the next frame index (when its frames are not coming:
+  // no cloth, frames turned off, or another subscribe).
+  void send_held_reply(Client& client) {
+    if (client.subscribe_reply.is_null()) return;
+    client.subscribe_reply["frame"] = last_frame + 1;
+    if (!client.subscribe_reply["id"].is_null()) send_text(client, client.subscribe_reply.dump());
+    client.subscribe_reply = nullptr;
   }
 
   void on_http(Hdl hdl) {
@@ -271,7 +284,9 @@ struct WsServer::Impl {
     for (ClothId id : update.removed) topologies.erase(id);
     for (auto& entry : clients) {
       Client& c = entry.second;
+      // Frames of removed or rebuilt cloths no longer fit any topology.
       for (ClothId id : update.removed) c.pending.erase(id);
+      for (const auto& topology : update.topologies) c.pending.erase(topology.first);
       send(c, state);
       for (const MessagePtr& t : changed) send(c, t);
     }
@@ -286,7 +301,11 @@ struct WsServer::Impl {
     for (auto& entry : clients) {
       Client& c = entry.second;
       if (!c.frames) continue;
-      for (const auto& [id, msg] : c.encoding == protocol::Encoding::f32 ? f32 : q16) c.pending[id] = msg;
+      for (const auto& [id, msg] : c.encoding == protocol::Encoding::f32 ? f32 : q16) {
+        MessagePtr& slot = c.pending[id];
+        if (slot) ++c.skipped;  // a frame this client never got: the newer one replaces it
+        slot = msg;
+      }
       try_deliver(c, now);
     }
     update_audience(false);
@@ -299,23 +318,28 @@ struct WsServer::Impl {
     flush_timer->async_wait([this](const asio::error_code& error) {
       if (error || shutting_down) return;
       const Clock::time_point now = Clock::now();
-      for (auto& entry : clients) try_deliver(entry.second, now);
+      for (auto& entry : clients) {
+        Client& c = entry.second;
+        if (!c.frames || now - c.subscribe_time > kHeldReplyTimeout) send_held_reply(c);
+        if (c.frames) try_deliver(c, now);
+      }
       schedule_flush();
     });
   }
 
   // Delivers a client's pending frames if its rate allows it now. The rate counts frame
   // indices (a client at 10 of 60 frames/s gets every sixth frame, whatever the jitter of their
-  // arrival); a client that has waited a whole interval and a period more also gets its
+  // arrival); a client that has waited a whole interval and four periods more also gets its
   // frames, so changes made while paused (a few new indices) still reach it.
   void try_deliver(Client& c, Clock::time_point now) {
     if (c.pending.empty()) return;
     const bool index_due = last_frame >= c.next_index;
-    const bool waited = now >= c.last_sent + c.interval + frame_period;
+    const bool waited = now >= c.last_sent + c.interval + 4 * frame_period;
     if (!index_due && !waited) return;
     if (!deliver(c)) return;
     const double step = options.rate / c.rate;
-    c.next_index = std::max(c.next_index + step, last_frame + step - 0.5);
+    // Keep the cadence (fractional steps average out); restart it when far behind.
+    c.next_index = c.next_index >= 0 && c.next_index + step > last_frame ? c.next_index + step : last_frame + step;
     c.last_sent = now;
   }
 
@@ -327,7 +351,6 @@ struct WsServer::Impl {
     std::size_t bytes = 0;
     for (const auto& entry : c.pending) bytes += entry.second->get_payload().size();
     if (con->get_buffered_amount() > std::max(2 * bytes, kMinFrameBufferCap)) {
-      ++c.skipped;
       if (!c.lagging) {
         c.lagging = true;
         send_text(c, json{{"type", "lagging"}, {"lagging", true}, {"skipped", c.skipped}}.dump());
@@ -362,11 +385,16 @@ struct WsServer::Impl {
 WsServer::WsServer(ServerOptions options) : m_impl(std::make_unique<Impl>(std::move(options))) {
   Impl& m = *m_impl;
   m.server.clear_access_channels(websocketpp::log::alevel::all);
+  // websocketpp reports a client vanishing mid-write as "fatal"; the close handler deals with it.
   m.server.clear_error_channels(websocketpp::log::elevel::all);
-  m.server.set_error_channels(websocketpp::log::elevel::fatal);
   m.server.init_asio();
   m.server.set_reuse_addr(true);
   m.server.set_max_message_size(protocol::kMaxMessageBytes);
+  // Small messages (replies, state) go out at once rather than waiting to be coalesced.
+  m.server.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& socket) {
+    asio::error_code ignored;
+    socket.set_option(asio::ip::tcp::no_delay(true), ignored);
+  });
   // Every handler catches what it throws: nothing escapes into the Asio loop.
   auto guard = [](const char* what, auto&& f) {
     try {

@@ -15,11 +15,11 @@ export const drapeBinary = process.env.DRAPE_BINARY ?? path.join(repo, 'build/re
 export const chromiumPath = process.env.DRAPE_CHROMIUM ?? '/usr/bin/chromium';
 
 /** Writes a scene of one n x n cloth (1 m square, hanging from its top corners) and returns its path. */
-export function clothScene(n, extra = {}) {
+export function clothScene(n, extra = {}, sceneFields = {}) {
   const dir = mkdtempSync(path.join(tmpdir(), 'drape-browser-'));
   const file = path.join(dir, `cloth${n}.json`);
   writeFileSync(file, JSON.stringify({
-    name: `cloth ${n}x${n}`, sleep: false,
+    name: `cloth ${n}x${n}`, sleep: false, ...sceneFields,
     cloths: [{ name: 'canvas', material: 'canvas', nx: n, ny: n, pins: 'top_corners', origin: [-0.5, 0.2, 0], ...extra }],
   }));
   return file;
@@ -29,10 +29,10 @@ export function clothScene(n, extra = {}) {
  * Starts `drape serve` on `port` (0: any free port) and resolves once it listens, with
  * {process, port}. The server's first line names the port.
  */
-export function startServer(scene, port = 0) {
+export function startServer(scene, port = 0, args = []) {
   return new Promise((resolve, reject) => {
     const child = spawn(drapeBinary, ['serve', '--port', String(port), '--scene', scene,
-      '--web', path.join(repo, 'web'), '--scenes', path.join(repo, 'protocol/scenes')], { stdio: ['ignore', 'pipe', 'inherit'] });
+      '--web', path.join(repo, 'web'), '--scenes', path.join(repo, 'protocol/scenes'), ...args], { stdio: ['ignore', 'pipe', 'inherit'] });
     let out = '';
     const timer = setTimeout(() => reject(new Error(`drape serve did not start: ${out}`)), 20000);
     child.stdout.on('data', (chunk) => {

@@ -113,7 +113,9 @@ test('dragging the cloth with the mouse grabs a particle and pulls it', async ()
   await page.mouse.down();
   for (let step = 1; step <= 10; step++) await page.mouse.move(x - 15 * step, y + 4 * step);
   const grabbed = await waitFor(page, () => window.drape.state.cloths[0].pinned.find((p) => p.target), null, 'a grab in the state');
-  assert.ok(Math.abs(grabbed.particle - particle) <= 65, `grabbed particle ${grabbed.particle}, near ${particle}`);
+  // The cloth swings a little between reading the particle's screen position and the click.
+  const [di, dj] = [(grabbed.particle % 64) - (particle % 64), Math.floor(grabbed.particle / 64) - Math.floor(particle / 64)];
+  assert.ok(Math.hypot(di, dj) <= 8, `grabbed particle ${grabbed.particle}, near ${particle}`);
   const moved = await waitFor(page, ([k, x0]) => {
     const p = window.drape.particle(0, k);
     return p[0] < x0 - 0.15 ? p : false;

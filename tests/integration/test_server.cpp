@@ -236,7 +236,7 @@ TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   // At 10 of the server's 60 frames/s the client sees every sixth frame.
   std::vector<std::uint32_t> indices{first.header.frame};
   while (indices.size() < 8) indices.push_back(c->wait_frame(kWait).value().header.frame);
-  for (std::size_t k = 1; k < indices.size(); ++k) EXPECT_EQ(indices[k] - indices[k - 1], 6u);
+  for (std::size_t k = 1; k < indices.size(); ++k) EXPECT_EQ(indices[k] - indices[k - 1], 6u) << "frames " << ::testing::PrintToString(indices);
   // q16 positions stay within the frame's bounds and near the cloth's plane.
   for (std::size_t k = 0; k < first.header.vertex_count; ++k) EXPECT_LE(std::abs(first.positions[3 * k + 2]), 0.1);
   ok(*c, {{"type", "subscribe"}, {"frames", false}});

@@ -4,7 +4,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
 const FRONT_COLOURS = ['#d9825b', '#5b9bd9', '#8fc270', '#c77dd1'];
-const BACK_COLOURS = ['#7a3f28', '#27507a', '#466b32', '#6a3472'];
+const BACK_COLOURS = ['#5a6fd9', '#d9a35b', '#c2709b', '#70c2b4']; // contrasting backs
 
 // A checker texture, so stretch and shear show as distorted squares.
 function checkerTexture(colour) {
@@ -23,7 +23,21 @@ function checkerTexture(colour) {
   return texture;
 }
 
-/** One cloth: its geometry (positions updated in place), a front and a back mesh. */
+// A double-sided cloth material whose back faces take a different colour: one draw of the
+// geometry instead of a front and a back mesh (in software rendering vertex work counts).
+function clothMaterial(front, back) {
+  const material = new THREE.MeshStandardMaterial({ map: checkerTexture(front), roughness: 0.85, side: THREE.DoubleSide });
+  const backColour = new THREE.Color(back);
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.backTint = { value: new THREE.Vector3(backColour.r, backColour.g, backColour.b) };
+    shader.fragmentShader = 'uniform vec3 backTint;\n' + shader.fragmentShader.replace(
+      '#include <map_fragment>',
+      '#include <map_fragment>\n if (!gl_FrontFacing) diffuseColor.rgb = diffuseColor.rgb * 0.35 + backTint * 0.65;');
+  };
+  return material;
+}
+
+/** One cloth: its geometry (positions updated in place) drawn double-sided. */
 class ClothMesh {
   constructor(topology, index) {
     const n = topology.nx * topology.ny;
@@ -40,16 +54,11 @@ class ClothMesh {
     geometry.setIndex(new THREE.BufferAttribute(n > 65535 ? new Uint32Array(topology.triangles) : new Uint16Array(topology.triangles), 1));
     this.geometry = geometry;
     const colour = index % FRONT_COLOURS.length;
-    const front = new THREE.MeshStandardMaterial({ map: checkerTexture(FRONT_COLOURS[colour]), roughness: 0.85, side: THREE.FrontSide });
-    const back = new THREE.MeshStandardMaterial({ map: checkerTexture(BACK_COLOURS[colour]), roughness: 0.9, side: THREE.BackSide });
-    this.front = new THREE.Mesh(geometry, front);
-    this.back = new THREE.Mesh(geometry, back);
-    for (const mesh of [this.front, this.back]) {
-      mesh.castShadow = true;
-      mesh.receiveShadow = true;
-      mesh.frustumCulled = false; // its bounds change every frame
-      mesh.userData.clothId = this.id;
-    }
+    this.mesh = new THREE.Mesh(geometry, clothMaterial(FRONT_COLOURS[colour], BACK_COLOURS[colour]));
+    this.mesh.castShadow = true;
+    this.mesh.receiveShadow = true;
+    this.mesh.frustumCulled = false; // its bounds change every frame
+    this.mesh.userData.clothId = this.id;
     this.hasFrame = false;
   }
 
@@ -63,10 +72,8 @@ class ClothMesh {
 
   dispose() {
     this.geometry.dispose();
-    for (const m of [this.front.material, this.back.material]) {
-      m.map.dispose();
-      m.dispose();
-    }
+    this.mesh.material.map.dispose();
+    this.mesh.material.dispose();
   }
 }
 
@@ -153,13 +160,13 @@ export class WorldView {
     this.removeCloth(topology.cloth);
     const mesh = new ClothMesh(topology, this.cloths.size);
     this.cloths.set(topology.cloth, mesh);
-    this.scene.add(mesh.front, mesh.back);
+    this.scene.add(mesh.mesh);
   }
 
   removeCloth(id) {
     const mesh = this.cloths.get(id);
     if (!mesh) return;
-    this.scene.remove(mesh.front, mesh.back);
+    this.scene.remove(mesh.mesh);
     mesh.dispose();
     this.cloths.delete(id);
   }
@@ -233,10 +240,10 @@ export class WorldView {
     this.renderer.render(this.scene, this.camera);
   }
 
-  /** Meshes a pointer can hit, cloth fronts and backs first. */
+  /** Cloth meshes a pointer can hit. */
   pickables() {
     const meshes = [];
-    for (const c of this.cloths.values()) if (c.hasFrame) meshes.push(c.front, c.back);
+    for (const c of this.cloths.values()) if (c.hasFrame) meshes.push(c.mesh);
     return meshes;
   }
 }

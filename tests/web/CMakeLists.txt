@@ -1,0 +1,4 @@
+# The viewer's protocol module against the fixtures, under Node (web/'s npm ci must have run).
+find_program(DRAPE_NODE node REQUIRED)
+add_test(NAME web_protocol COMMAND ${DRAPE_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/protocol.test.mjs)
+set_tests_properties(web_protocol PROPERTIES LABELS web)
