@@ -19,7 +19,10 @@ using Hdl = websocketpp::connection_hdl;
 using Opcode = websocketpp::frame::opcode::value;
 using nlohmann::json;
 
-constexpr std::size_t kMinFrameBufferCap = 256u << 10;
+// A client gets a new frame only while less than one frame (and at least 64 KiB) waits in its
+// queue, so its replies never sit behind more than about a frame.
+constexpr std::size_t kMinFrameBufferCap = 64u << 10;
+constexpr int kSocketSendBuffer = 128 << 10;  // bytes (the kernel may double it)
 
 // A message framed once for every connection: server frames are unmasked, so the same bytes
 // go to each client (websocketpp queues a prepared message without copying it).
@@ -211,6 +214,7 @@ struct WsServer::Impl {
     const json& body = command.body;
     const protocol::Encoding before = client.encoding;
     const bool had_frames = client.frames;
+    const double rate_before = client.rate;
     if (body.contains("rate")) {
       client.rate = std::min(body["rate"].get<double>(), options.rate);
       client.interval = client.rate < options.rate ? std::chrono::duration_cast<Clock::duration>(
@@ -219,8 +223,10 @@ struct WsServer::Impl {
     }
     if (body.contains("encoding")) client.encoding = *protocol::parse_encoding(body["encoding"].get<std::string>());
     if (body.contains("frames")) client.frames = body["frames"].get<bool>();
-    client.next_index = -1.0;
-    client.last_sent = Clock::time_point{};
+    if (client.rate != rate_before) {  // a new cadence starts with the next frame
+      client.next_index = -1.0;
+      client.last_sent = Clock::time_point{};
+    }
     const bool refresh = client.frames && (client.encoding != before || !had_frames);
     if (refresh) client.pending.clear();
     json reply{{"type", "reply"},
@@ -343,14 +349,14 @@ struct WsServer::Impl {
     c.last_sent = now;
   }
 
-  // Sends the client's pending frames unless its buffer already holds about two frames;
-  // returns whether they were sent.
+  // Sends the client's pending frames unless its queue already holds about a frame; returns
+  // whether they were sent.
   bool deliver(Client& c) {
     Server::connection_ptr con = connection(c.hdl);
     if (!con) return false;
     std::size_t bytes = 0;
     for (const auto& entry : c.pending) bytes += entry.second->get_payload().size();
-    if (con->get_buffered_amount() > std::max(2 * bytes, kMinFrameBufferCap)) {
+    if (con->get_buffered_amount() > std::max(bytes, kMinFrameBufferCap)) {
       if (!c.lagging) {
         c.lagging = true;
         send_text(c, json{{"type", "lagging"}, {"lagging", true}, {"skipped", c.skipped}}.dump());
@@ -390,10 +396,14 @@ WsServer::WsServer(ServerOptions options) : m_impl(std::make_unique<Impl>(std::m
   m.server.init_asio();
   m.server.set_reuse_addr(true);
   m.server.set_max_message_size(protocol::kMaxMessageBytes);
-  // Small messages (replies, state) go out at once rather than waiting to be coalesced.
+  // Small messages (replies, state) go out at once rather than waiting to be coalesced, and
+  // the kernel's send buffer stays small: a client that reads slowly then shows up in
+  // get_buffered_amount() (and skips to the newest frame) instead of hiding seconds of frames
+  // in the socket, ahead of its replies.
   m.server.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& socket) {
     asio::error_code ignored;
     socket.set_option(asio::ip::tcp::no_delay(true), ignored);
+    socket.set_option(asio::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
   });
   // Every handler catches what it throws: nothing escapes into the Asio loop.
   auto guard = [](const char* what, auto&& f) {

@@ -4,8 +4,8 @@
 // file but ws_server.cpp.
 //
 // Per client: the subscribed frame rate and encoding, and a send buffer bounded by
-// get_buffered_amount(). When a frame is due and the buffer holds more than about two
-// frames, the frame is not queued; the client keeps only the newest pending frame of each
+// get_buffered_amount(). When a frame is due and the buffer holds more than about one
+// frame, the frame is not queued; the client keeps only the newest pending frame of each
 // cloth (latest frame wins) and is told it is lagging. A client whose buffer passes
 // kHardBufferCap (it has stopped reading) is disconnected with a reason.
 

@@ -19,7 +19,7 @@ for (const n of [64, 128, 256]) {
   const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
   await page.goto(`http://127.0.0.1:${server.port}/`);
   await page.waitForFunction(() => window.drape?.counters.framesApplied > 0, null, { timeout: 60000 });
-  await page.waitForTimeout(8000); // let the quality and stream control settle
+  await page.waitForTimeout(15000); // let the quality and stream control settle
   const sample = () => page.evaluate(() => ({ t: performance.now(), ...window.drape.counters }));
   const a = await sample();
   const lags = [];
@@ -27,16 +27,17 @@ for (const n of [64, 128, 256]) {
   const end = Date.now() + seconds * 1000;
   while (Date.now() < end) {
     // The shown frame against the server's newest (from the newest stats message).
-    lags.push(await page.evaluate(() => window.drape.state && (window.drape.latestStatsFrame ?? 0) - window.drape.counters.lastFrame));
+    lags.push(await page.evaluate(() => (window.drape.latestStats?.frame ?? 0) - window.drape.counters.lastFrame));
     latencies.push(await page.evaluate(async () => {
       const t0 = performance.now();
-      await window.drape.request({ type: 'get_state' });
+      await window.drape.request({ type: 'subscribe' }); // answered at once, changes nothing
       return performance.now() - t0;
     }));
     await page.waitForTimeout(250);
   }
   const b = await sample();
   const dt = (b.t - a.t) / 1000;
+  const stats = await page.evaluate(() => window.drape.latestStats);
   const stream = await page.evaluate(() => ({ rate: window.drape.stream.rate, encoding: window.drape.stream.encoding, quality: document.getElementById('quality').textContent }));
   latencies.sort((x, y) => x - y);
   rows.push({
@@ -44,9 +45,11 @@ for (const n of [64, 128, 256]) {
     render_fps: +((b.rendered - a.rendered) / dt).toFixed(1),
     frames_applied_per_s: +((b.framesApplied - a.framesApplied) / dt).toFixed(1),
     max_frames_behind: Math.max(...lags),
-    get_state_ms_p50: +latencies[Math.floor(latencies.length / 2)].toFixed(1),
-    get_state_ms_max: +latencies[latencies.length - 1].toFixed(1),
+    command_ms_p50: +latencies[Math.floor(latencies.length / 2)].toFixed(1),
+    command_ms_max: +latencies[latencies.length - 1].toFixed(1),
     subscribed: `${stream.rate} frames/s ${stream.encoding}`,
+    server_fps: +stats.fps.toFixed(1),
+    server_step_ms: +stats.step_ms.toFixed(1),
     quality: stream.quality,
   });
   await page.close();

@@ -16,7 +16,7 @@ const energy = new EnergyPlot(document.getElementById('energy'));
 const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`;
 
 let state = null;
-let latestStatsFrame = 0; // the server's frame index in its newest stats message
+let latestStats = null; // the newest stats message
 const latest = new Map(); // cloth id -> newest unapplied frame buffer (latest frame wins)
 const q16Buffers = new Map(); // cloth id -> reused Float32Array for decoded q16 frames
 // Frames are counted by index (a frame of several cloths counts once).
@@ -64,7 +64,7 @@ function handle(message) {
       view.setTopology(message);
       break;
     case 'stats':
-      latestStatsFrame = message.frame;
+      latestStats = message;
       status.stats(message, counters);
       energy.add(message.cloths.reduce((sum, c) => sum + c.energy.total, 0));
       break;
@@ -105,7 +105,7 @@ requestAnimationFrame(animate);
 window.drape = {
   get state() { return state; },
   get connection() { return connection.state; },
-  get latestStatsFrame() { return latestStatsFrame; },
+  get latestStats() { return latestStats; },
   request: (message) => connection.request(message),
   counters,
   stream,

@@ -5,11 +5,15 @@
 // what is drawn; when everything keeps up the rate climbs back towards the server's. Large
 // cloths (over 16,384 particles in all) use the 16-bit encoding, half the bytes of float32.
 // A lagging notice from the server (its send buffer for this page is full) halves the rate.
+// The round trip of a small request, measured every period, shows frames queued in the
+// connection ahead of it: above 150 ms the rate drops too, whatever the other counts say.
 import { command } from './protocol.js';
 
 const PERIOD_MS = 2000;
-const MIN_RATE = 5; // frames/s
+const MIN_RATE = 1; // frames/s
 const Q16_PARTICLES = 16384;
+const MAX_ROUND_TRIP_MS = 150;
+const START_BYTES_PER_S = 6e6;
 
 export class StreamControl {
   constructor(connection, counters, notify) {
@@ -23,8 +27,18 @@ export class StreamControl {
   reset() {
     this.rate = this.serverRate;
     this.encoding = 'f32';
+    this.particles = 0;
     this.last = null;
-    this.measured = { render: 0, applied: 0, received: 0 };
+    this.measured = { render: 0, applied: 0, received: 0, roundTrip: 0 };
+    this.roundTrip = 0;
+  }
+
+  // Times a request that the server answers at once (a subscribe that changes nothing).
+  probe() {
+    const t0 = performance.now();
+    this.connection.request(command('subscribe', {})).then(() => {
+      this.roundTrip = performance.now() - t0;
+    }, () => {});
   }
 
   setServerRate(rate) {
@@ -32,13 +46,18 @@ export class StreamControl {
     this.reset();
   }
 
+  // A new state: when the cloths' size changes, start from a rate whose bytes fit a modest
+  // budget (a browser takes in a few tens of MB/s at best, and frames it cannot draw only queue
+  // up ahead of everything else), then let the measurements raise it.
   setState(state) {
     const particles = state.cloths.reduce((n, c) => n + c.nx * c.ny, 0);
-    const encoding = particles > Q16_PARTICLES ? 'q16' : 'f32';
-    if (encoding !== this.encoding) {
-      this.encoding = encoding;
-      this.subscribe();
-    }
+    if (particles === this.particles) return;
+    this.particles = particles;
+    this.encoding = particles > Q16_PARTICLES ? 'q16' : 'f32';
+    const frameBytes = 64 * state.cloths.length + particles * (this.encoding === 'q16' ? 6 : 12);
+    this.rate = Math.max(MIN_RATE, Math.min(this.serverRate, Math.floor(START_BYTES_PER_S / frameBytes)));
+    this.last = null;
+    this.subscribe();
   }
 
   lagging(isLagging) {
@@ -58,11 +77,13 @@ export class StreamControl {
     const render = (c.rendered - this.last.rendered) / dt;
     const applied = (c.framesApplied - this.last.applied) / dt;
     const received = (c.framesReceived - this.last.received) / dt;
-    this.measured = { render, applied, received };
+    this.measured = { render, applied, received, roundTrip: this.roundTrip };
     this.onMeasured?.(this.measured);
+    this.probe();
     this.last = { now, rendered: c.rendered, applied: c.framesApplied, received: c.framesReceived };
     let rate = this.rate;
-    if (render < 0.9 * rate) rate = Math.max(MIN_RATE, Math.floor(render)); // drawing is the bottleneck
+    if (this.roundTrip > MAX_ROUND_TRIP_MS) rate = Math.max(MIN_RATE, Math.floor(0.6 * Math.min(rate, received))); // a backlog
+    else if (render < 0.9 * rate) rate = Math.max(MIN_RATE, Math.floor(render)); // drawing is the bottleneck
     else if (render > 1.2 * rate && received >= 0.9 * rate) rate = Math.min(this.serverRate, Math.ceil(rate * 1.5));
     if (Math.abs(rate - this.rate) >= 0.1 * this.rate) {
       this.rate = rate;
