@@ -19,9 +19,10 @@ using nlohmann::json;
 // The default scene: a size x size cloth of 1 m x 1 m hanging from its top corners, not sleeping
 // (so that the run measures stepping).
 json default_scene(const RunOptions& o) {
-  return {{"name", "hanging"},
-          {"sleep", false},
-          {"cloths", json::array({{{"nx", o.size}, {"ny", o.size}, {"material", o.material}, {"pins", "top_corners"}}})}};
+  return {
+      {"name", "hanging"},
+      {"sleep", false},
+      {"cloths", json::array({{{"nx", o.size}, {"ny", o.size}, {"material", o.material}, {"pins", "top_corners"}}})}};
 }
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -42,7 +43,8 @@ bool write_obj(const std::string& path, const Simulation& sim) {
     for (Eigen::Index k = 0; k < x.rows(); ++k) std::fprintf(f, "v %.9g %.9g %.9g\n", x(k, 0), x(k, 1), x(k, 2));
     for (int j = 0; j < m.ny; ++j)
       for (int i = 0; i < m.nx; ++i)
-        std::fprintf(f, "vt %.6g %.6g\n", m.nx > 1 ? double(i) / (m.nx - 1) : 0.0, m.ny > 1 ? double(j) / (m.ny - 1) : 0.0);
+        std::fprintf(f, "vt %.6g %.6g\n", m.nx > 1 ? double(i) / (m.nx - 1) : 0.0,
+                     m.ny > 1 ? double(j) / (m.ny - 1) : 0.0);
     for (int j = 0; j + 1 < m.ny; ++j)
       for (int i = 0; i + 1 < m.nx; ++i) {
         const long a = base + m.index(i, j), b = a + 1, c = a + m.nx, d = c + 1;
@@ -138,8 +140,8 @@ int run_simulation(const RunOptions& o) {
   const double frame = 1.0 / o.rate;
   const long particles = world.particle_count();
   std::printf("drape run: scene \"%s\", %zu cloth(s), %ld particles, %s, %d thread(s), %d frames of %.4g s\n",
-              world.scene_name().c_str(), sim.cloth_ids().size(), particles, std::string(method_name(stepping.method)).c_str(),
-              o.threads, frames, frame);
+              world.scene_name().c_str(), sim.cloth_ids().size(), particles,
+              std::string(method_name(stepping.method)).c_str(), o.threads, frames, frame);
   for (ClothId id : sim.cloth_ids())
     std::printf("  cloth %d: %d x %d, stable-step estimate %.3e s (omega_max %.1f rad/s)\n", id, sim.model(id).nx,
                 sim.model(id).ny, sim.stability(id).stable_dt, sim.stability(id).omega_max);
@@ -149,7 +151,8 @@ int run_simulation(const RunOptions& o) {
   for (int f = 0; f < frames; ++f) {
     const std::vector<DivergenceReport> diverged = world.advance(frame);
     for (ClothId id : sim.cloth_ids())
-      if (!sim.asleep(id)) particle_steps += static_cast<long>(sim.substeps_for(id, frame)) * sim.model(id).particle_count();
+      if (!sim.asleep(id))
+        particle_steps += static_cast<long>(sim.substeps_for(id, frame)) * sim.model(id).particle_count();
     if (!diverged.empty()) {
       for (const DivergenceReport& d : diverged)
         std::printf("cloth %d diverged at t = %.4f s: %s\n", d.cloth, d.time, d.reason.c_str());
@@ -169,9 +172,9 @@ int run_simulation(const RunOptions& o) {
               particle_steps > 0 ? wall * 1e9 / static_cast<double>(particle_steps) : 0.0);
   for (ClothId id : sim.cloth_ids()) {
     const Energy e = sim.energy(id);
-    std::printf("  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n",
-                id, e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id),
-                sim.asleep(id) ? " (asleep)" : "");
+    std::printf(
+        "  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n", id,
+        e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id), sim.asleep(id) ? " (asleep)" : "");
   }
   if (write_obj_file && !write_obj(o.out, sim)) {
     std::fprintf(stderr, "drape run: cannot write %s\n", o.out.c_str());

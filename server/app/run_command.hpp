@@ -11,18 +11,18 @@ class App;
 namespace drape {
 
 struct RunOptions {
-  std::string scene;           // scene file; empty: one size x size cloth hanging from its top corners
-  double seconds = 2.0;        // s of simulated time
-  int size = 32;               // particles per side of the default cloth
+  std::string scene;     // scene file; empty: one size x size cloth hanging from its top corners
+  double seconds = 2.0;  // s of simulated time
+  int size = 32;         // particles per side of the default cloth
   std::string material = "canvas";
-  std::string method;          // integrator name; empty: the scene's (rk4 by default)
-  double dt = 0.0;             // s, largest step; 0: the scene's
-  bool fixed_dt = false;       // use dt as is, not capped by the stable-step estimate
-  double rate = 60.0;          // frames per simulated second
-  int threads = 1;             // worker threads, including the main one
-  std::string out;             // .obj: the final shape; any other name: every frame, binary
+  std::string method;     // integrator name; empty: the scene's (rk4 by default)
+  double dt = 0.0;        // s, largest step; 0: the scene's
+  bool fixed_dt = false;  // use dt as is, not capped by the stable-step estimate
+  double rate = 60.0;     // frames per simulated second
+  int threads = 1;        // worker threads, including the main one
+  std::string out;        // .obj: the final shape; any other name: every frame, binary
   std::string encoding = "f32";
-  bool quiet = false;          // no progress lines
+  bool quiet = false;  // no progress lines
 };
 
 // Adds the `run` subcommand to app; its callback runs the simulation and prints to stdout.

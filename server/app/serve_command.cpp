@@ -28,7 +28,9 @@ const char* default_scene_json() {
 CLI::App* add_serve_command(CLI::App& app, ServeOptions& o) {
   CLI::App* serve_app = app.add_subcommand("serve", "Serve the simulation over HTTP and WebSocket (the default)");
   serve_app->add_option("--bind", o.bind, "Address to listen on (0.0.0.0: every interface)")->capture_default_str();
-  serve_app->add_option("--port", o.port, "TCP port, 0 for any free one")->check(CLI::Range(0, 65535))->capture_default_str();
+  serve_app->add_option("--port", o.port, "TCP port, 0 for any free one")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
   serve_app->add_option("--rate", o.rate, "Frames per second")->check(CLI::Range(1.0, 1000.0))->capture_default_str();
   serve_app->add_option("--scene", o.scene, "Scene file to start with (default: a built-in scene)");
   serve_app->add_option("--max-clients", o.max_clients, "Most WebSocket clients at once")
@@ -128,8 +130,9 @@ int protocol_docs(const ProtocolDocsOptions& o) {
   std::vector<const protocol::ObjectDef*> docs(protocol::client_messages());
   docs.push_back(&protocol::scene_def());
   for (const protocol::ObjectDef* def : docs)
-    same = emit(dir / "schemas" / protocol::schema_file_name(*def), protocol::schema_of(*def).dump(2) + "\n", o.check) &&
-           same;
+    same =
+        emit(dir / "schemas" / protocol::schema_file_name(*def), protocol::schema_of(*def).dump(2) + "\n", o.check) &&
+        same;
   // The field reference sits between two markers of PROTOCOL.md.
   const fs::path spec = dir / "PROTOCOL.md";
   std::string text = read_text(spec);

@@ -140,8 +140,7 @@ Applied ServedWorld::apply(const protocol::Command& command) {
   const json& body = command.body;
   Simulation& sim = *m_sim;
   auto has_cloth = [&](const char* field) { return !body.contains(field) || sim.has_cloth(body[field].get<int>()); };
-  if (!has_cloth("cloth"))
-    return failure(code::unknown_cloth, "no cloth with id " + body["cloth"].dump(), "cloth");
+  if (!has_cloth("cloth")) return failure(code::unknown_cloth, "no cloth with id " + body["cloth"].dump(), "cloth");
 
   if (type == "get_state") {
     Applied a = success({{"state", state_json(m_frame)}});
@@ -179,7 +178,8 @@ Applied ServedWorld::apply(const protocol::Command& command) {
     sim.set_stepping(stepping);
     return success();
   }
-  if (type == "add_obstacle" || type == "update_obstacle" || type == "remove_obstacle") return obstacle_command(command);
+  if (type == "add_obstacle" || type == "update_obstacle" || type == "remove_obstacle")
+    return obstacle_command(command);
   if (type == "pin" || type == "unpin" || type == "grab" || type == "release") return pin_command(command);
   if (type == "load_scene") {
     const bool inline_scene = body.contains("scene");
@@ -242,7 +242,8 @@ Applied ServedWorld::reset(const protocol::Command& command) {
     total += lattice_particles(spec) - sim.model(id).particle_count();
     updated.emplace_back(spec, label);
   }
-  if (total > m_limits.max_particles) return failure(code::too_many_particles, particles_text(total, m_limits.max_particles));
+  if (total > m_limits.max_particles)
+    return failure(code::too_many_particles, particles_text(total, m_limits.max_particles));
   for (std::size_t k = 0; k < targets.size(); ++k) {
     sim.reset_cloth(targets[k], updated[k].first);
     m_labels[targets[k]] = updated[k].second;
@@ -256,7 +257,8 @@ Applied ServedWorld::add_cloth(const protocol::Command& command) {
   protocol::apply_cloth_fields(command.body, spec, label);
   if (auto e = spec_error(spec, "")) return failure(*e);
   const long total = particle_count() + lattice_particles(spec);
-  if (total > m_limits.max_particles) return failure(code::too_many_particles, particles_text(total, m_limits.max_particles));
+  if (total > m_limits.max_particles)
+    return failure(code::too_many_particles, particles_text(total, m_limits.max_particles));
   const ClothId id = m_sim->add_cloth(spec);
   m_labels[id] = label;
   return success({{"cloth", id}});
@@ -299,9 +301,9 @@ Applied ServedWorld::pin_command(const protocol::Command& command) {
       return failure(code::missing_field, "i and j go together", body.contains("i") ? "j" : "i");
     const int i = body["i"].get<int>(), j = body["j"].get<int>();
     if (i >= model.nx || j >= model.ny)
-      return failure(code::out_of_range,
-                     "(i, j) = (" + std::to_string(i) + ", " + std::to_string(j) + ") is outside the " +
-                         std::to_string(model.nx) + " x " + std::to_string(model.ny) + " lattice");
+      return failure(code::out_of_range, "(i, j) = (" + std::to_string(i) + ", " + std::to_string(j) +
+                                             ") is outside the " + std::to_string(model.nx) + " x " +
+                                             std::to_string(model.ny) + " lattice");
     particle = model.index(i, j);
   }
   const std::vector<Pin>& pins = sim.pins(id);
@@ -312,17 +314,19 @@ Applied ServedWorld::pin_command(const protocol::Command& command) {
                               ? Vec3(body["position"][0].get<double>(), body["position"][1].get<double>(),
                                      body["position"][2].get<double>())
                               : Vec3(sim.positions(id).row(particle).transpose());
-    const Vec3 velocity = body.contains("velocity") ? Vec3(body["velocity"][0].get<double>(),
-                                                          body["velocity"][1].get<double>(),
-                                                          body["velocity"][2].get<double>())
-                                                    : Vec3::Zero();
+    const Vec3 velocity = body.contains("velocity")
+                              ? Vec3(body["velocity"][0].get<double>(), body["velocity"][1].get<double>(),
+                                     body["velocity"][2].get<double>())
+                              : Vec3::Zero();
     sim.pin(id, particle, position, velocity);
   } else if (type == "unpin") {
-    if (pin == pins.end()) return failure(code::invalid_argument, "particle " + std::to_string(particle) + " is not pinned");
+    if (pin == pins.end())
+      return failure(code::invalid_argument, "particle " + std::to_string(particle) + " is not pinned");
     sim.unpin(id, particle);
   } else if (type == "grab") {
     if (pin != pins.end() && !pin->grabbed)
-      return failure(code::invalid_argument, "particle " + std::to_string(particle) + " is pinned; unpin it to grab it");
+      return failure(code::invalid_argument,
+                     "particle " + std::to_string(particle) + " is pinned; unpin it to grab it");
     const json& t = body["target"];
     sim.grab(id, particle, Vec3(t[0].get<double>(), t[1].get<double>(), t[2].get<double>()));
   } else {  // release
@@ -344,7 +348,8 @@ Applied ServedWorld::obstacle_command(const protocol::Command& command) {
     return success({{"obstacle", sim.add_obstacle(o)}});
   }
   const int id = body["obstacle"].get<int>();
-  if (!sim.has_obstacle(id)) return failure(code::unknown_obstacle, "no obstacle with id " + std::to_string(id), "obstacle");
+  if (!sim.has_obstacle(id))
+    return failure(code::unknown_obstacle, "no obstacle with id " + std::to_string(id), "obstacle");
   if (type == "remove_obstacle") {
     sim.remove_obstacle(id);
     return success();

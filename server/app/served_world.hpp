@@ -24,9 +24,9 @@ struct WorldLimits {
 
 // What applying a command did.
 struct Applied {
-  std::optional<protocol::ProtocolError> error;  // set if nothing was changed
+  std::optional<protocol::ProtocolError> error;     // set if nothing was changed
   nlohmann::json reply = nlohmann::json::object();  // extra reply fields ("cloth", "state", ...)
-  bool changed = false;                              // the state message changed
+  bool changed = false;                             // the state message changed
 };
 
 // A divergence the core detected, as it was before the cloth was put back.

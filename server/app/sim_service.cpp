@@ -247,8 +247,8 @@ void SimService::report_divergence(const std::vector<DivergenceReport>& reports)
                {"time", d.time},
                {"reason", d.reason},
                {"count", d.count},
-               {"message", "cloth " + std::to_string(d.cloth) + " diverged at t = " + std::to_string(d.time) +
-                               " s (" + d.reason + "); it was put back to its last good frame and the simulation paused"}};
+               {"message", "cloth " + std::to_string(d.cloth) + " diverged at t = " + std::to_string(d.time) + " s (" +
+                               d.reason + "); it was put back to its last good frame and the simulation paused"}};
     m_output.broadcast(event.dump());
   }
 }
@@ -264,16 +264,16 @@ void SimService::publish_stats(Clock::time_point now) {
     const ClothHealth& health = sim.health(id);
     any_diverged = any_diverged || health.divergence_count > 0;
     const int substeps = sim.substeps_for(id, frame_duration);
-    cloths.push_back({{"id", id},
-                      {"particles", sim.model(id).particle_count()},
-                      {"substeps", substeps},
-                      {"dt", frame_duration / substeps},
-                      {"stable_dt", sim.stability(id).stable_dt},
-                      {"energy",
-                       {{"kinetic", e.kinetic}, {"elastic", e.elastic}, {"gravity", e.gravity}, {"total", e.total()}}},
-                      {"max_strain", sim.max_strain(id)},
-                      {"asleep", sim.asleep(id)},
-                      {"divergence_count", health.divergence_count}});
+    cloths.push_back(
+        {{"id", id},
+         {"particles", sim.model(id).particle_count()},
+         {"substeps", substeps},
+         {"dt", frame_duration / substeps},
+         {"stable_dt", sim.stability(id).stable_dt},
+         {"energy", {{"kinetic", e.kinetic}, {"elastic", e.elastic}, {"gravity", e.gravity}, {"total", e.total()}}},
+         {"max_strain", sim.max_strain(id)},
+         {"asleep", sim.asleep(id)},
+         {"divergence_count", health.divergence_count}});
   }
   net::Audience audience;
   {

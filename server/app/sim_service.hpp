@@ -22,8 +22,8 @@
 namespace drape {
 
 struct ServiceOptions {
-  double rate = 60.0;                // frames per second, also the simulated time per frame's inverse
-  double stats_interval = 0.25;      // s of wall time between stats messages
+  double rate = 60.0;            // frames per second, also the simulated time per frame's inverse
+  double stats_interval = 0.25;  // s of wall time between stats messages
   std::size_t max_queued_per_client = 256;
 };
 
@@ -48,7 +48,7 @@ class SimService : public net::CommandSink {
   using Clock = std::chrono::steady_clock;
 
   void run();
-  bool apply_queued();  // true if the world changed; sends the new state, then the replies
+  bool apply_queued();                         // true if the world changed; sends the new state, then the replies
   void publish_world(std::uint32_t shown_at);  // index of the first frame showing this state
   void publish_frame();
   void publish_stats(Clock::time_point now);

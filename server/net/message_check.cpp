@@ -47,7 +47,8 @@ std::optional<ProtocolError> check_number(const json& v, const Field& f, const s
   const double x = v.get<double>();
   if (!std::isfinite(x)) return error(code::out_of_range, path, "must be finite");
   const bool below = f.exclusive_min ? !(x > f.min) : !(x >= f.min);
-  if (below || x > f.max) return error(code::out_of_range, path, "must be " + range_text(f) + " (got " + describe(x) + ")");
+  if (below || x > f.max)
+    return error(code::out_of_range, path, "must be " + range_text(f) + " (got " + describe(x) + ")");
   return std::nullopt;
 }
 
@@ -74,7 +75,8 @@ std::optional<ProtocolError> check_field(const json& v, const Field& f, const st
       return std::nullopt;
     case Kind::string:
       if (!v.is_string()) return error(code::wrong_type, path, "must be a string");
-      if (v.get_ref<const std::string&>().empty() || static_cast<double>(characters(v.get_ref<const std::string&>())) > f.max)
+      if (v.get_ref<const std::string&>().empty() ||
+          static_cast<double>(characters(v.get_ref<const std::string&>())) > f.max)
         return error(code::out_of_range, path, "must have 1 to " + describe(f.max) + " characters");
       return std::nullopt;
     case Kind::choice: {

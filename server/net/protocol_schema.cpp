@@ -1,6 +1,5 @@
 #include "protocol_schema.hpp"
 
-
 #include "drape/core/cloth.hpp"
 #include "drape/core/forces.hpp"
 #include "drape/core/integrator.hpp"
@@ -9,7 +8,6 @@
 
 namespace drape::protocol {
 namespace {
-
 
 // Field builders: name, unit, doc, then the range.
 Field number(std::string name, std::string unit, std::string doc, double min, double max, bool exclusive_min = false,
@@ -113,14 +111,13 @@ const ObjectDef& spring_def() {
 }
 
 const ObjectDef& wind_def() {
-  static const ObjectDef def{
-      "wind",
-      "Air moving at a uniform velocity. viscous: F = c (u - v) per particle; aerodynamic: "
-      "F = c A ((u - v) . n) n per triangle, shared by its three particles.",
-      {choice("model", "wind force model", wind_model_names(), "none"),
-       vec3("velocity", "m/s", "air velocity u", 1e3, "[0, 0, 0]"),
-       number("coefficient", "N*s/m or N*s/m^3", "c: per particle (viscous) or per unit area (aerodynamic)", 0, 1e6,
-              false, "0")}};
+  static const ObjectDef def{"wind",
+                             "Air moving at a uniform velocity. viscous: F = c (u - v) per particle; aerodynamic: "
+                             "F = c A ((u - v) . n) n per triangle, shared by its three particles.",
+                             {choice("model", "wind force model", wind_model_names(), "none"),
+                              vec3("velocity", "m/s", "air velocity u", 1e3, "[0, 0, 0]"),
+                              number("coefficient", "N*s/m or N*s/m^3",
+                                     "c: per particle (viscous) or per unit area (aerodynamic)", 0, 1e6, false, "0")}};
   return def;
 }
 
@@ -223,8 +220,7 @@ const ObjectDef& scene_fields_def() {
        boolean("sleep", "let cloths at rest sleep (skip their steps until something changes)", "true"),
        object("integrator", integrator_fields_def(), "time stepping"),
        object("cloths", cloth_fields_def(), "the cloths, given ids 0, 1, ... in order", Kind::object_array),
-       object("obstacles", obstacle_fields_def(), "the obstacles, given ids 0, 1, ... in order",
-              Kind::object_array)}};
+       object("obstacles", obstacle_fields_def(), "the obstacles, given ids 0, 1, ... in order", Kind::object_array)}};
   return def;
 }
 
@@ -259,8 +255,8 @@ std::vector<ObjectDef> build_messages() {
                       {cloth_selector(), required(choice("preset", "material preset", material_preset_names()))}));
   {
     std::vector<Field> fields = cloth_fields_def().fields;
-    m.push_back(message("add_cloth", "Adds a cloth at rest in its flat initial shape. The reply carries its id.",
-                        fields));
+    m.push_back(
+        message("add_cloth", "Adds a cloth at rest in its flat initial shape. The reply carries its id.", fields));
     fields.insert(fields.begin(), cloth_selector());
     m.push_back(message("reset",
                         "Rebuilds one cloth or all at rest in the flat initial shape. Given fields change the "
@@ -272,20 +268,20 @@ std::vector<ObjectDef> build_messages() {
   m.push_back(message("resume", "Restarts the simulation clock.", {}));
   m.push_back(message("step", "Advances the given number of frames at the frame rate, then pauses.",
                       {integer("frames", "frames to advance", 1, 100000, "1")}));
-  m.push_back(message("set_integrator", "Changes the time stepping; omitted fields keep their values.",
-                      integrator_fields()));
+  m.push_back(
+      message("set_integrator", "Changes the time stepping; omitted fields keep their values.", integrator_fields()));
   m.push_back(message("add_obstacle", "Adds an obstacle. The reply carries its id.", obstacle_fields(true)));
   m.push_back(message("update_obstacle", "Changes an obstacle; omitted fields keep their values.",
                       concat(std::vector<Field>{obstacle_target()}, obstacle_fields(false))));
   m.push_back(message("remove_obstacle", "Removes an obstacle.", {obstacle_target()}));
-  m.push_back(message("pin",
-                      "Pins one particle (by particle, or by i and j) at position (default: where it is) moving "
-                      "with velocity, or replaces all pins with a preset.",
-                      concat(std::vector<Field>{cloth_target()}, particle_selector(),
-                             std::vector<Field>{vec3("position", "m", "where the pin holds the particle", 1e4),
-                                                vec3("velocity", "m/s", "pin velocity", 1e3, "[0, 0, 0]"),
-                                                choice("preset", "replace all pins with this layout",
-                                                       pin_preset_names())})));
+  m.push_back(
+      message("pin",
+              "Pins one particle (by particle, or by i and j) at position (default: where it is) moving "
+              "with velocity, or replaces all pins with a preset.",
+              concat(std::vector<Field>{cloth_target()}, particle_selector(),
+                     std::vector<Field>{vec3("position", "m", "where the pin holds the particle", 1e4),
+                                        vec3("velocity", "m/s", "pin velocity", 1e3, "[0, 0, 0]"),
+                                        choice("preset", "replace all pins with this layout", pin_preset_names())})));
   m.push_back(message("unpin", "Frees one particle, or every particle with all: true.",
                       concat(std::vector<Field>{cloth_target()}, particle_selector(),
                              std::vector<Field>{boolean("all", "free every particle of the cloth")})));

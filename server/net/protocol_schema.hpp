@@ -18,9 +18,9 @@ constexpr int kVersion = 1;
 const std::string& subprotocol();  // "drape.1"
 
 // Limits on what a client may send (PROTOCOL.md, "Limits").
-constexpr int kMaxDepth = 32;                  // nesting of arrays and objects
+constexpr int kMaxDepth = 32;                      // nesting of arrays and objects
 constexpr std::size_t kMaxMessageBytes = 1 << 20;  // one text message, bytes
-constexpr std::size_t kMaxIdLength = 64;       // characters of a string id
+constexpr std::size_t kMaxIdLength = 64;           // characters of a string id
 
 enum class Kind {
   number,         // JSON number, finite
@@ -47,7 +47,7 @@ struct Field {
   double max = std::numeric_limits<double>::infinity();
   bool exclusive_min = false;  // the range is (min, max] rather than [min, max]
   bool required = false;
-  std::vector<std::string> choices;  // Kind::choice
+  std::vector<std::string> choices;   // Kind::choice
   const ObjectDef* object = nullptr;  // Kind::object and Kind::object_array
   std::string default_value;          // as written in the reference, empty if none
 };

@@ -48,13 +48,18 @@ std::optional<std::string> percent_decode(const std::string& s) {
 }
 
 std::optional<std::string> content_type_for(const std::string& file_name) {
-  static const std::map<std::string, std::string> types{
-      {".html", "text/html; charset=utf-8"},   {".js", "text/javascript; charset=utf-8"},
-      {".mjs", "text/javascript; charset=utf-8"}, {".css", "text/css; charset=utf-8"},
-      {".json", "application/json"},           {".map", "application/json"},
-      {".png", "image/png"},                   {".jpg", "image/jpeg"},
-      {".svg", "image/svg+xml"},               {".ico", "image/x-icon"},
-      {".txt", "text/plain; charset=utf-8"},   {".wasm", "application/wasm"}};
+  static const std::map<std::string, std::string> types{{".html", "text/html; charset=utf-8"},
+                                                        {".js", "text/javascript; charset=utf-8"},
+                                                        {".mjs", "text/javascript; charset=utf-8"},
+                                                        {".css", "text/css; charset=utf-8"},
+                                                        {".json", "application/json"},
+                                                        {".map", "application/json"},
+                                                        {".png", "image/png"},
+                                                        {".jpg", "image/jpeg"},
+                                                        {".svg", "image/svg+xml"},
+                                                        {".ico", "image/x-icon"},
+                                                        {".txt", "text/plain; charset=utf-8"},
+                                                        {".wasm", "application/wasm"}};
   const auto it = types.find(fs::path(file_name).extension().string());
   if (it == types.end()) return std::nullopt;
   return it->second;

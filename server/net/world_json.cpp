@@ -79,15 +79,15 @@ void apply_integrator(const json& fields, Stepping& stepping) {
   if (auto it = fields.find("method"); it != fields.end()) stepping.method = *parse_method(it->get<std::string>());
   read(fields, "dt", stepping.dt);
   read(fields, "auto_dt", stepping.auto_dt);
-  if (auto it = fields.find("substeps"); it != fields.end())
-    stepping.substeps = it->is_string() ? 0 : it->get<int>();
+  if (auto it = fields.find("substeps"); it != fields.end()) stepping.substeps = it->is_string() ? 0 : it->get<int>();
   read(fields, "safety", stepping.safety);
   read(fields, "tolerance", stepping.tolerance);
   read(fields, "max_substeps", stepping.max_substeps);
 }
 
 void apply_obstacle_fields(const json& fields, Obstacle& obstacle) {
-  if (auto it = fields.find("shape"); it != fields.end()) obstacle.shape = *parse_obstacle_shape(it->get<std::string>());
+  if (auto it = fields.find("shape"); it != fields.end())
+    obstacle.shape = *parse_obstacle_shape(it->get<std::string>());
   read_vec(fields, "center", obstacle.center);
   read_vec(fields, "velocity", obstacle.velocity);
   read(fields, "radius", obstacle.radius);

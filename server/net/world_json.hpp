@@ -19,7 +19,7 @@ using nlohmann::json;
 
 // What the server knows of a cloth beyond its ClothSpec.
 struct ClothLabel {
-  std::string name;                // "" if none was given
+  std::string name;                 // "" if none was given
   std::string material = "canvas";  // the preset last applied, or "custom" after explicit springs
 };
 

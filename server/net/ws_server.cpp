@@ -45,7 +45,7 @@ std::string error_reply(const json& id, const std::string& command, const protoc
 }
 
 using Clock = std::chrono::steady_clock;
-constexpr auto kFlushInterval = std::chrono::milliseconds(20);     // retry of held-back frames
+constexpr auto kFlushInterval = std::chrono::milliseconds(20);      // retry of held-back frames
 constexpr auto kHeldReplyTimeout = std::chrono::milliseconds(500);  // a subscribe reply waits at most this
 
 struct Client {
@@ -194,8 +194,9 @@ struct WsServer::Impl {
     if (it == clients.end()) return;
     Client& client = it->second;
     if (msg->get_opcode() != Opcode::text) {
-      send_text(client, error_reply(nullptr, "", {protocol::code::binary_not_accepted,
-                                                  "the server accepts only text (JSON) messages", ""}));
+      send_text(client,
+                error_reply(nullptr, "",
+                            {protocol::code::binary_not_accepted, "the server accepts only text (JSON) messages", ""}));
       return;
     }
     protocol::CheckResult checked = protocol::check_message(msg->get_payload());
@@ -205,7 +206,8 @@ struct WsServer::Impl {
     const json id = command.id;
     const std::string type = command.type();
     if (sink == nullptr || !sink->submit(client.id, std::move(command)))
-      send_text(client, error_reply(id, type, {protocol::code::busy, "too many commands queued; wait for replies", ""}));
+      send_text(client,
+                error_reply(id, type, {protocol::code::busy, "too many commands queued; wait for replies", ""}));
   }
 
   // Omitted fields keep their values. A new encoding, or frames turned back on, needs every
@@ -217,9 +219,10 @@ struct WsServer::Impl {
     const double rate_before = client.rate;
     if (body.contains("rate")) {
       client.rate = std::min(body["rate"].get<double>(), options.rate);
-      client.interval = client.rate < options.rate ? std::chrono::duration_cast<Clock::duration>(
-                                                         std::chrono::duration<double>(1.0 / client.rate))
-                                                   : Clock::duration::zero();
+      client.interval =
+          client.rate < options.rate
+              ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / client.rate))
+              : Clock::duration::zero();
     }
     if (body.contains("encoding")) client.encoding = *protocol::parse_encoding(body["encoding"].get<std::string>());
     if (body.contains("frames")) client.frames = body["frames"].get<bool>();
@@ -229,12 +232,8 @@ struct WsServer::Impl {
     }
     const bool refresh = client.frames && (client.encoding != before || !had_frames);
     if (refresh) client.pending.clear();
-    json reply{{"type", "reply"},
-               {"id", command.id},
-               {"ok", true},
-               {"command", "subscribe"},
-               {"rate", client.rate},
-               {"encoding", protocol::encoding_name(client.encoding)},
+    json reply{{"type", "reply"},        {"id", command.id},    {"ok", true},
+               {"command", "subscribe"}, {"rate", client.rate}, {"encoding", protocol::encoding_name(client.encoding)},
                {"frames", client.frames}};
     send_held_reply(client);  // an earlier subscribe still waiting is answered now
     if (refresh) {
@@ -384,7 +383,8 @@ struct WsServer::Impl {
     server.stop_listening(ec);
     if (signals) signals->cancel();
     if (flush_timer) flush_timer->cancel();
-    for (const auto& entry : clients) close(entry.first, websocketpp::close::status::going_away, "server shutting down");
+    for (const auto& entry : clients)
+      close(entry.first, websocketpp::close::status::going_away, "server shutting down");
   }
 };
 

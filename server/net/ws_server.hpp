@@ -21,8 +21,8 @@ struct ServerOptions {
   std::string bind = "127.0.0.1";
   std::uint16_t port = 8080;  // 0: any free port (see WsServer::port)
   int max_clients = 64;
-  std::string web_dir;        // files served at /; empty: none
-  double rate = 60.0;         // the simulation's frame rate, frames/s
+  std::string web_dir;         // files served at /; empty: none
+  double rate = 60.0;          // the simulation's frame rate, frames/s
   bool handle_signals = true;  // SIGINT and SIGTERM shut the server down
 };
 

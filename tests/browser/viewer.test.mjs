@@ -103,6 +103,24 @@ test('a sphere added from the panel appears in the state and the picture', async
   await screenshot('3-sphere');
 });
 
+test('two viewers see the same cloth, and a change made in one shows in the other', async () => {
+  const other = await browser.newPage({ viewport: { width: 800, height: 600 } });
+  try {
+    await other.goto(`http://127.0.0.1:${server.port}/`);
+    await waitFor(other, () => window.drape.counters.framesApplied > 2, null, 'frames in the second viewer');
+    await page.getByLabel('material', { exact: true }).selectOption('rubber');
+    await waitFor(other, () => window.drape.state.cloths[0].material === 'rubber', null, 'the change in the other viewer');
+    assert.equal(await other.getByLabel('material', { exact: true }).inputValue(), 'rubber');
+    assert.equal(await other.evaluate(() => window.drape.state.obstacles.length), 1); // the sphere too
+    const viewers = await waitFor(page, () => window.drape.latestStats?.clients === 2 && window.drape.latestStats.clients,
+      null, 'two viewers in the stats');
+    assert.equal(viewers, 2);
+    await other.screenshot({ path: path.join(artifacts, '3b-second-viewer.png') });
+  } finally {
+    await other.close();
+  }
+});
+
 test('dragging the cloth with the mouse grabs a particle and pulls it', async () => {
   await page.getByLabel('selected', { exact: true }).selectOption('none'); // no obstacle gizmo in the way
   const particle = 40 * 64 + 12; // left of the middle, away from the sphere

@@ -5,13 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <signal.h>
-#include <sys/wait.h>
 
 #include "frame_codec.hpp"
 #include "test_server_support.hpp"
@@ -137,7 +137,8 @@ TEST_F(Server, AVersionMismatchClosesWithAReason) {
 TEST_F(Server, WindMovesTheClothDownwindInTheFrames) {
   start();
   auto c = connect();
-  const json reply = ok(*c, {{"type", "set_params"}, {"wind", {{"model", "viscous"}, {"velocity", {0, 0, 4}}, {"coefficient", 0.002}}}});
+  const json reply = ok(
+      *c, {{"type", "set_params"}, {"wind", {{"model", "viscous"}, {"velocity", {0, 0, 4}}, {"coefficient", 0.002}}}});
   const std::uint32_t applied = reply["frame"];
   const protocol::DecodedFrame at = frame_at_least(*c, applied);
   const protocol::DecodedFrame later = frame_at_least(*c, applied + 60);
@@ -200,7 +201,8 @@ TEST_F(Server, ResetWithANewGridSendsTheTopologyBeforeItsFrames) {
 TEST_F(Server, GrabDragsAParticleTowardsItsTarget) {
   start(hanging_scene());
   auto c = connect();
-  const std::uint32_t at = ok(*c, {{"type", "grab"}, {"cloth", 0}, {"i", 0}, {"j", 0}, {"target", {-0.5, -0.2, 0.6}}})["frame"];
+  const std::uint32_t at =
+      ok(*c, {{"type", "grab"}, {"cloth", 0}, {"i", 0}, {"j", 0}, {"target", {-0.5, -0.2, 0.6}}})["frame"];
   const protocol::DecodedFrame later = frame_at_least(*c, at + 60);
   const double dx = later.positions[0] + 0.5, dy = later.positions[1] + 0.2, dz = later.positions[2] - 0.6;
   EXPECT_LT(std::sqrt(dx * dx + dy * dy + dz * dz), 0.05);
@@ -214,7 +216,8 @@ TEST_F(Server, ObstaclesAndIntegratorChangesAppearInTheState) {
   const int id = add["obstacle"];
   ok(*c, {{"type", "update_obstacle"}, {"obstacle", id}, {"radius", 0.15}});
   ok(*c, {{"type", "set_integrator"}, {"method", "velocity_verlet"}, {"substeps", 8}});
-  const auto state = c->wait_json("state", kWait, [](const json& s) { return s["integrator"]["method"] == "velocity_verlet"; });
+  const auto state =
+      c->wait_json("state", kWait, [](const json& s) { return s["integrator"]["method"] == "velocity_verlet"; });
   ASSERT_TRUE(state);
   EXPECT_EQ((*state)["integrator"]["substeps"], 8);
   EXPECT_EQ((*state)["obstacles"][0]["radius"], 0.15);
@@ -230,13 +233,14 @@ TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   const json reply = ok(*c, {{"type", "subscribe"}, {"rate", 10}, {"encoding", "q16"}});
   EXPECT_EQ(reply["rate"], 10.0);
   const protocol::DecodedFrame first = c->wait_frame(kWait, [&](const protocol::DecodedFrame& f) {
-    return f.header.encoding == protocol::Encoding::q16;
-  }).value_or(protocol::DecodedFrame{});
+                                          return f.header.encoding == protocol::Encoding::q16;
+                                        }).value_or(protocol::DecodedFrame{});
   ASSERT_EQ(first.header.vertex_count, 256u);
   // At 10 of the server's 60 frames/s the client sees every sixth frame.
   std::vector<std::uint32_t> indices{first.header.frame};
   while (indices.size() < 8) indices.push_back(c->wait_frame(kWait).value().header.frame);
-  for (std::size_t k = 1; k < indices.size(); ++k) EXPECT_EQ(indices[k] - indices[k - 1], 6u) << "frames " << ::testing::PrintToString(indices);
+  for (std::size_t k = 1; k < indices.size(); ++k)
+    EXPECT_EQ(indices[k] - indices[k - 1], 6u) << "frames " << ::testing::PrintToString(indices);
   // q16 positions stay within the frame's bounds and near the cloth's plane.
   for (std::size_t k = 0; k < first.header.vertex_count; ++k) EXPECT_LE(std::abs(first.positions[3 * k + 2]), 0.1);
   ok(*c, {{"type", "subscribe"}, {"frames", false}});
@@ -357,7 +361,8 @@ TEST_F(Server, ClientsBeyondTheLimitAreClosedWithAReason) {
 }
 
 TEST_F(Server, HttpServesFilesHealthAndRefusesTraversal) {
-  const std::filesystem::path web = std::filesystem::temp_directory_path() / ("drape_web_" + std::to_string(::getpid()));
+  const std::filesystem::path web =
+      std::filesystem::temp_directory_path() / ("drape_web_" + std::to_string(::getpid()));
   std::filesystem::create_directories(web);
   std::ofstream(web / "index.html") << "<html>viewer</html>";
   test::TestServerOptions options;
@@ -400,9 +405,8 @@ TEST_F(Server, TwentyClientsKeepTheirRateWhileOneIsStalled) {
   std::vector<std::uint64_t> before;
   for (auto& c : clients) before.push_back(c->frames_received());
   const std::uint32_t from = (*start_stats)["frame"];
-  const auto end_stats = probe.wait_json("stats", milliseconds(20000), [&](const json& s) {
-    return s["frame"].get<std::uint32_t>() >= from + 120;
-  });
+  const auto end_stats = probe.wait_json("stats", milliseconds(20000),
+                                         [&](const json& s) { return s["frame"].get<std::uint32_t>() >= from + 120; });
   ASSERT_TRUE(end_stats);
   const std::uint32_t frames = (*end_stats)["frame"].get<std::uint32_t>() - from;
   for (std::size_t k = 0; k < clients.size(); ++k)

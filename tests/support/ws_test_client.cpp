@@ -116,13 +116,17 @@ ClientEndpoint::ClientEndpoint() : m_impl(std::make_unique<Impl>()) {
   c.clear_error_channels(websocketpp::log::elevel::all);
   c.init_asio();
   c.set_max_message_size(kMaxMessageBytes);
-  // Commands are small: send them at once rather than behind Nagle's algorithm.
-  c.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& socket) {
-    asio::error_code ec;
-    socket.set_option(asio::ip::tcp::no_delay(true), ec);
+  Impl* impl = m_impl.get();
+  // Commands are small: send them at once rather than behind Nagle's algorithm. This must be
+  // the TCP post-init hook: websocketpp calls the socket init handler before the socket is
+  // opened, where setting an option fails.
+  c.set_tcp_post_init_handler([impl](Hdl h) {
+    websocketpp::lib::error_code ec;
+    Client::connection_ptr con = impl->client.get_con_from_hdl(h, ec);
+    asio::error_code ignored;
+    if (con) con->get_raw_socket().set_option(asio::ip::tcp::no_delay(true), ignored);
   });
   c.start_perpetual();
-  Impl* impl = m_impl.get();
   m_impl->thread = std::thread([impl] { impl->run(); });
 }
 

@@ -12,11 +12,10 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "frame_codec.hpp"
 
@@ -75,7 +74,8 @@ class WsTestClient {
   void send_binary(std::string bytes);
 
   // Keeping binary frames (the default) can be turned off, as benchmarks do: then frames are
-  // only counted and the newest frame's header kept. Text messages are always kept.
+  // only counted and the newest frame's header kept (frames kept before stay). Text messages
+  // are always kept.
   void set_keep_frames(bool keep);
 
   // Waits until a kept message satisfies pred; removes and returns it. Earlier messages that do

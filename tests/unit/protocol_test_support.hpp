@@ -10,7 +10,9 @@
 
 namespace drape::test {
 
-inline std::string protocol_path(const std::string& relative) { return std::string(DRAPE_PROTOCOL_DIR) + "/" + relative; }
+inline std::string protocol_path(const std::string& relative) {
+  return std::string(DRAPE_PROTOCOL_DIR) + "/" + relative;
+}
 
 inline std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -19,7 +21,9 @@ inline std::string read_file(const std::string& path) {
   return text.str();
 }
 
-inline nlohmann::json read_json(const std::string& relative) { return nlohmann::json::parse(read_file(protocol_path(relative))); }
+inline nlohmann::json read_json(const std::string& relative) {
+  return nlohmann::json::parse(read_file(protocol_path(relative)));
+}
 
 // A command from JSON that must pass the message checks.
 inline protocol::Command command(const nlohmann::json& message) {

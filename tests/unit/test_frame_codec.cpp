@@ -65,8 +65,8 @@ TEST(FrameCodec, GoldenFramesDecodeToTheirDescription) {
         EXPECT_LE(h.lo[a], x(k, a));
         EXPECT_GE(h.hi[a], x(k, a));
         // f32: the float32 nearest; q16: within half a quantisation step (plus float32 rounding).
-        const double bound = h.encoding == Encoding::f32 ? std::abs(x(k, a)) * 6e-8
-                                                         : (double(h.hi[a]) - h.lo[a]) / 131070.0 + 1e-7;
+        const double bound =
+            h.encoding == Encoding::f32 ? std::abs(x(k, a)) * 6e-8 : (double(h.hi[a]) - h.lo[a]) / 131070.0 + 1e-7;
         EXPECT_LE(std::abs(decoded - x(k, a)), bound) << c["file"] << " vertex " << k << " axis " << a;
       }
   }
@@ -104,8 +104,8 @@ TEST(FrameCodec, HeaderFieldsSitAtTheirDocumentedOffsets) {
   EXPECT_EQ(u32(24), 2u);
   EXPECT_EQ(u32(28), 64u);
   EXPECT_EQ(f32(32), 1.0f);
-  EXPECT_EQ(f32(56 - 4), 6.0f);  // hi z
-  EXPECT_EQ(f32(64), 1.0f);      // vertex 0 x
+  EXPECT_EQ(f32(56 - 4), 6.0f);       // hi z
+  EXPECT_EQ(f32(64), 1.0f);           // vertex 0 x
   EXPECT_EQ(f32(64 + 12 + 8), 6.0f);  // vertex 1 z
 }
 

@@ -47,8 +47,8 @@ void expect_error(const Applied& a, const char* error_code) {
 
 TEST(ServedWorld, WindPushesTheClothDownwind) {
   auto world = world_with(hanging_scene());
-  const Applied a = world->apply(
-      command({{"type", "set_params"}, {"wind", {{"model", "viscous"}, {"velocity", {0, 0, 4}}, {"coefficient", 0.002}}}}));
+  const Applied a = world->apply(command(
+      {{"type", "set_params"}, {"wind", {{"model", "viscous"}, {"velocity", {0, 0, 4}}, {"coefficient", 0.002}}}}));
   ASSERT_FALSE(a.error) << a.error->message;
   EXPECT_TRUE(a.changed);
   advance(*world, 60);
@@ -64,8 +64,7 @@ TEST(ServedWorld, WindPushesTheClothDownwind) {
 TEST(ServedWorld, MaterialAndParametersReachTheCore) {
   auto world = world_with(hanging_scene());
   world->apply(command({{"type", "set_material"}, {"preset", "rubber"}}));
-  EXPECT_EQ(world->simulation().spec(0).material.structural.stiffness,
-            material_preset("rubber")->structural.stiffness);
+  EXPECT_EQ(world->simulation().spec(0).material.structural.stiffness, material_preset("rubber")->structural.stiffness);
   EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["material"], "rubber");
   world->apply(command({{"type", "set_params"}, {"shear", {{"stiffness", 123}}}, {"particle_mass", 0.004}}));
   EXPECT_EQ(world->simulation().spec(0).material.shear.stiffness, 123);
@@ -111,7 +110,8 @@ TEST(ServedWorld, PinsHoldGrabsDragAndBadParticlesAreRefused) {
   auto world = world_with(hanging_scene("none"));
   Simulation& sim = world->simulation();
   ASSERT_FALSE(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"i", 0}, {"j", 15}})).error);
-  ASSERT_FALSE(world->apply(command({{"type", "pin"}, {"cloth", 0}, {"particle", 255}, {"position", {0.6, 1.0, 0}}})).error);
+  ASSERT_FALSE(
+      world->apply(command({{"type", "pin"}, {"cloth", 0}, {"particle", 255}, {"position", {0.6, 1.0, 0}}})).error);
   advance(*world, 30);
   EXPECT_EQ(Vec3(sim.positions(0).row(240).transpose()), Vec3(-0.5, 1.0, 0.0));
   EXPECT_EQ(Vec3(sim.positions(0).row(255).transpose()), Vec3(0.6, 1.0, 0.0));
@@ -132,7 +132,8 @@ TEST(ServedWorld, PinsHoldGrabsDragAndBadParticlesAreRefused) {
 
   // A grab drags the bottom corner towards its target.
   const Vec3 target(0.2, 0.4, 0.5);
-  const Applied grab = world->apply(command({{"type", "grab"}, {"cloth", 0}, {"i", 15}, {"j", 0}, {"target", {0.2, 0.4, 0.5}}}));
+  const Applied grab =
+      world->apply(command({{"type", "grab"}, {"cloth", 0}, {"i", 15}, {"j", 0}, {"target", {0.2, 0.4, 0.5}}}));
   ASSERT_FALSE(grab.error);
   EXPECT_EQ(grab.reply["particle"], 15);
   const double before = (Vec3(sim.positions(0).row(15).transpose()) - target).norm();
@@ -146,7 +147,9 @@ TEST(ServedWorld, PinsHoldGrabsDragAndBadParticlesAreRefused) {
 
 TEST(ServedWorld, ObstaclesAreAddedChangedAndRemoved) {
   auto world = world_with(hanging_scene());
-  const Applied add = world->apply(command({{"type", "add_obstacle"}, {"shape", "box"}, {"center", {0, 0.5, 0.3}},
+  const Applied add = world->apply(command({{"type", "add_obstacle"},
+                                            {"shape", "box"},
+                                            {"center", {0, 0.5, 0.3}},
                                             {"orientation", {0, 0, 0.7071068, 0.7071068}}}));
   ASSERT_FALSE(add.error);
   const int id = add.reply["obstacle"];
@@ -155,9 +158,10 @@ TEST(ServedWorld, ObstaclesAreAddedChangedAndRemoved) {
   const json state = world->state_json(world->frame());
   EXPECT_NEAR(state["obstacles"][0]["orientation"][2].get<double>(), 0.7071068, 1e-6);
 
-  expect_error(world->apply(command({{"type", "update_obstacle"}, {"obstacle", id}, {"static_friction", 0.1},
-                                     {"kinetic_friction", 0.3}})),
-               code::out_of_range);  // mu_k > mu_s
+  expect_error(
+      world->apply(command(
+          {{"type", "update_obstacle"}, {"obstacle", id}, {"static_friction", 0.1}, {"kinetic_friction", 0.3}})),
+      code::out_of_range);  // mu_k > mu_s
   EXPECT_EQ(world->simulation().obstacle(id).contact.static_friction, 0.5);
   ASSERT_FALSE(world->apply(command({{"type", "update_obstacle"}, {"obstacle", id}, {"velocity", {1, 0, 0}}})).error);
   advance(*world, 60);
@@ -178,8 +182,8 @@ TEST(ServedWorld, ParticleLimitRefusesWholeChangesAndKeepsTheWorld) {
   const Applied add = world->apply(command({{"type", "add_cloth"}, {"nx", 10}, {"ny", 10}}));
   ASSERT_FALSE(add.error);
   EXPECT_EQ(add.reply["cloth"], 2);
-  const Applied scene = world->apply(command(
-      {{"type", "load_scene"}, {"scene", {{"cloths", json::array({{{"nx", 20}, {"ny", 20}}})}}}}));
+  const Applied scene =
+      world->apply(command({{"type", "load_scene"}, {"scene", {{"cloths", json::array({{{"nx", 20}, {"ny", 20}}})}}}}));
   expect_error(scene, code::too_many_particles);
   EXPECT_EQ(world->particle_count(), 300);
   expect_error(world->apply(command({{"type", "remove_cloth"}, {"cloth", 9}})), code::unknown_cloth);
@@ -252,9 +256,10 @@ TEST(ServedWorld, FramesLeaveOutSleepingClothsUntilSomethingWakesThem) {
 
 TEST(ServedWorld, DivergenceIsReportedRestoredAndPauses) {
   auto world = world_with(hanging_scene("top_corners"));
-  ASSERT_FALSE(world->apply(command({{"type", "set_integrator"}, {"method", "explicit_euler"}, {"dt", 0.01},
-                                     {"auto_dt", false}}))
-                   .error);
+  ASSERT_FALSE(
+      world
+          ->apply(command({{"type", "set_integrator"}, {"method", "explicit_euler"}, {"dt", 0.01}, {"auto_dt", false}}))
+          .error);
   std::vector<DivergenceReport> diverged;
   for (int f = 0; f < 120 && diverged.empty(); ++f) diverged = world->advance(kFrame);
   ASSERT_EQ(diverged.size(), 1u);
@@ -277,9 +282,9 @@ TEST(ServedWorld, StateMessageCarriesEveryParameter) {
   EXPECT_EQ(state["integrator"]["method"], "rk4");
   EXPECT_EQ(state["integrator"]["substeps"], "auto");
   const json& cloth = state["cloths"][0];
-  for (const char* field : {"id", "material", "width", "height", "nx", "ny", "origin", "u_axis", "v_axis",
-                            "particle_mass", "structural", "shear", "flex", "gravity", "damping", "wind", "pins",
-                            "pinned", "divergence_count"})
+  for (const char* field :
+       {"id", "material", "width", "height", "nx", "ny", "origin", "u_axis", "v_axis", "particle_mass", "structural",
+        "shear", "flex", "gravity", "damping", "wind", "pins", "pinned", "divergence_count"})
     EXPECT_TRUE(cloth.contains(field)) << field;
   EXPECT_EQ(cloth["pinned"].size(), 16u);
   // A cloth object from the state, less its read-only fields, is a valid reset command.

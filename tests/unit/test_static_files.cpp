@@ -42,9 +42,10 @@ TEST_F(StaticFiles, ServesKnownFilesWithTheirTypes) {
 }
 
 TEST_F(StaticFiles, RefusesTraversalInEveryEncoding) {
-  for (const char* target : {"/../secret.txt", "/js/../../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt",
-                             "/js/%2e%2e/%2e%2e/secret.txt", "/..%2fsecret.txt", "/..\\secret.txt", "/js/..%5c..%5csecret.txt",
-                             "//etc/passwd.txt", "/./index.html", "/index.html%00.js", "/%zz.html", "/%2", "secret.txt"}) {
+  for (const char* target :
+       {"/../secret.txt", "/js/../../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt",
+        "/js/%2e%2e/%2e%2e/secret.txt", "/..%2fsecret.txt", "/..\\secret.txt", "/js/..%5c..%5csecret.txt",
+        "//etc/passwd.txt", "/./index.html", "/index.html%00.js", "/%zz.html", "/%2", "secret.txt"}) {
     const net::HttpResponse r = get(target);
     EXPECT_EQ(r.status, 400) << target;
     EXPECT_EQ(r.body.find("TOP-SECRET"), std::string::npos) << target;

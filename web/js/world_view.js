@@ -24,9 +24,10 @@ function checkerTexture(colour) {
 }
 
 // A double-sided cloth material whose back faces take a different colour: one draw of the
-// geometry instead of a front and a back mesh (in software rendering vertex work counts).
+// geometry instead of a front and a back mesh. Lambert (diffuse) shading suits cloth and costs
+// a fraction of physically based shading per pixel, which matters in software rendering.
 function clothMaterial(front, back) {
-  const material = new THREE.MeshStandardMaterial({ map: checkerTexture(front), roughness: 0.85, side: THREE.DoubleSide });
+  const material = new THREE.MeshLambertMaterial({ map: checkerTexture(front), side: THREE.DoubleSide });
   const backColour = new THREE.Color(back);
   material.onBeforeCompile = (shader) => {
     shader.uniforms.backTint = { value: new THREE.Vector3(backColour.r, backColour.g, backColour.b) };
@@ -118,8 +119,8 @@ export class WorldView {
 
     this.cloths = new Map(); // id -> ClothMesh
     this.obstacles = new Map(); // id -> Mesh
-    this.obstacleMaterial = new THREE.MeshStandardMaterial({ color: '#9aa3ad', roughness: 0.6, metalness: 0.1 });
-    this.selectedMaterial = new THREE.MeshStandardMaterial({ color: '#f2c94c', roughness: 0.6 });
+    this.obstacleMaterial = new THREE.MeshPhongMaterial({ color: '#9aa3ad', shininess: 30 });
+    this.selectedMaterial = new THREE.MeshPhongMaterial({ color: '#f2c94c', shininess: 30 });
 
     this.container = container;
     this.quality = 0;
