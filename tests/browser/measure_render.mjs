@@ -10,12 +10,13 @@ const rows = [];
 const browser = await launchBrowser();
 for (const n of [64, 128, 256]) {
   // The same 1 m cloth at every resolution (the same screen area), with particles heavy enough
-  // (the stable step depends on k / m only) that the simulation keeps real time on two
-  // threads, under weak gravity and a light wind so that it neither tears its springs nor
-  // stops moving: the page is measured, not the solver.
-  const server = await startServer(clothScene(n, { material: 'silk', pins: 'top_edge', particle_mass: 0.02,
-    gravity: [0, -0.5, 0], wind: { model: 'viscous', velocity: [0, 0, 2], coefficient: 0.002 } },
-  { integrator: { dt: 1 / 60 } }), 0, ['--threads', '2']);
+  // (the stable step depends on k / m only) that the simulation keeps real time, under weak
+  // gravity and a light wind so that it neither tears its springs nor stops moving: the page
+  // is measured, not the solver. Two simulation threads only at 256^2: the pool's spinning
+  // thread would take a core the browser needs.
+  const scene = clothScene(n, { material: 'silk', pins: 'top_edge', particle_mass: 0.02, gravity: [0, -0.5, 0],
+    wind: { model: 'viscous', velocity: [0, 0, 2], coefficient: 0.002 } }, { integrator: { dt: 1 / 60 } });
+  const server = await startServer(scene, 0, ['--threads', n >= 256 ? '2' : '1']);
   const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
   await page.goto(`http://127.0.0.1:${server.port}/`);
   await page.waitForFunction(() => window.drape?.counters.framesApplied > 0, null, { timeout: 60000 });

@@ -6,13 +6,13 @@
 // cloths (over 16,384 particles in all) use the 16-bit encoding, half the bytes of float32.
 // A lagging notice from the server (its send buffer for this page is full) halves the rate.
 // The round trip of a small request, measured every period, shows frames queued in the
-// connection ahead of it: above 150 ms the rate drops too, whatever the other counts say.
+// connection ahead of it: above 250 ms the rate drops too, whatever the other counts say.
 import { command } from './protocol.js';
 
 const PERIOD_MS = 2000;
 const MIN_RATE = 1; // frames/s
 const Q16_PARTICLES = 16384;
-const MAX_ROUND_TRIP_MS = 150;
+const MAX_ROUND_TRIP_MS = 250;
 const START_BYTES_PER_S = 6e6;
 
 export class StreamControl {

@@ -128,13 +128,13 @@ export class WorldView {
   }
 
   /**
-   * Keeps drawing fluid on a slow renderer (software WebGL): while fewer than 24 frames/s are
+   * Keeps drawing fluid on a slow renderer (software WebGL): while fewer than 30 frames/s are
    * drawn, lowers the resolution step by step, and last turns shadows off.
    * @returns {string} the current quality, for the status line
    */
   adaptQuality(renderFps) {
     const levels = [1, 0.75, 0.6, 0.5];
-    if (renderFps < 24 && this.quality < levels.length) {
+    if (renderFps < 30 && this.quality < levels.length) {
       this.quality++;
       if (this.quality < levels.length) {
         this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2) * levels[this.quality]);
