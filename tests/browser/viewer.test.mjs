@@ -125,15 +125,20 @@ test('dragging the cloth with the mouse grabs a particle and pulls it', async ()
   await page.getByLabel('selected', { exact: true }).selectOption('none'); // no obstacle gizmo in the way
   const particle = 40 * 64 + 12; // left of the middle, away from the sphere
   await waitFor(page, () => window.drape.counters.framesApplied > 0, null, 'frames');
+  // Paused (from the panel) while aiming, so that the cloth is where the page shows it.
+  await page.getByRole('button', { name: 'pause' }).click();
+  await waitFor(page, () => window.drape.state.paused, null, 'the pause');
+  await page.waitForFunction((f) => window.drape.counters.lastFrame >= f, (await page.evaluate(() => window.drape.state.frame)));
   const start = await page.evaluate((k) => window.drape.particle(0, k), particle);
   const [x, y] = await page.evaluate((k) => window.drape.screenOf(0, k), particle);
   await page.mouse.move(x, y);
   await page.mouse.down();
+  await page.evaluate(() => window.drape.request({ type: 'resume' })); // the button is under the held mouse's way
   for (let step = 1; step <= 10; step++) await page.mouse.move(x - 15 * step, y + 4 * step);
   const grabbed = await waitFor(page, () => window.drape.state.cloths[0].pinned.find((p) => p.target), null, 'a grab in the state');
-  // The cloth swings a little between reading the particle's screen position and the click.
+  // The nearest particle of the triangle under the mouse: within a cell or two of the aim.
   const [di, dj] = [(grabbed.particle % 64) - (particle % 64), Math.floor(grabbed.particle / 64) - Math.floor(particle / 64)];
-  assert.ok(Math.hypot(di, dj) <= 8, `grabbed particle ${grabbed.particle}, near ${particle}`);
+  assert.ok(Math.hypot(di, dj) <= 3, `grabbed particle ${grabbed.particle}, aimed at ${particle}`);
   const moved = await waitFor(page, ([k, x0]) => {
     const p = window.drape.particle(0, k);
     return p[0] < x0 - 0.15 ? p : false;
