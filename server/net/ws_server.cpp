@@ -400,10 +400,13 @@ WsServer::WsServer(ServerOptions options) : m_impl(std::make_unique<Impl>(std::m
   // the kernel's send buffer stays small: a client that reads slowly then shows up in
   // get_buffered_amount() (and skips to the newest frame) instead of hiding seconds of frames
   // in the socket, ahead of its replies.
-  m.server.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& socket) {
+  // (The socket init handler runs before the socket is open; the options go on once accepted.)
+  m.server.set_tcp_post_init_handler([this](Hdl hdl) {
+    Server::connection_ptr con = m_impl->connection(hdl);
+    if (!con) return;
     asio::error_code ignored;
-    socket.set_option(asio::ip::tcp::no_delay(true), ignored);
-    socket.set_option(asio::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
+    con->get_raw_socket().set_option(asio::ip::tcp::no_delay(true), ignored);
+    con->get_raw_socket().set_option(asio::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
   });
   // Every handler catches what it throws: nothing escapes into the Asio loop.
   auto guard = [](const char* what, auto&& f) {
