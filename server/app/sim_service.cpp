@@ -137,9 +137,9 @@ void SimService::run() {
 
     // Every published frame has a new index: a change (or a joiner's refresh) while paused is
     // published at once as a frame that does not advance the clock.
+    // (Applying the change, or taking the refresh, already marked every cloth for this frame.)
     if (!m_world.running()) {
       m_world.next_frame_index();
-      m_world.mark_all_moved();
       publish_frame();
       continue;
     }
