@@ -8,8 +8,7 @@
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-bash scripts/install-deps.sh
-bash scripts/install-web.sh
+bash scripts/install.sh test
 
 echo "== release build (warnings are errors) =="
 cmake --preset ci

@@ -27,8 +27,11 @@ const char* default_scene_json() {
 
 CLI::App* add_serve_command(CLI::App& app, ServeOptions& o) {
   CLI::App* serve_app = app.add_subcommand("serve", "Serve the simulation over HTTP and WebSocket (the default)");
-  serve_app->add_option("--bind", o.bind, "Address to listen on (0.0.0.0: every interface)")->capture_default_str();
+  serve_app->add_option("--bind", o.bind, "Address to listen on (0.0.0.0: every interface)")
+      ->envname("DRAPE_BIND")
+      ->capture_default_str();
   serve_app->add_option("--port", o.port, "TCP port, 0 for any free one")
+      ->envname("DRAPE_PORT")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
   serve_app->add_option("--rate", o.rate, "Frames per second")->check(CLI::Range(1.0, 1000.0))->capture_default_str();
@@ -39,9 +42,11 @@ CLI::App* add_serve_command(CLI::App& app, ServeOptions& o) {
   serve_app->add_option("--max-particles", o.max_particles, "Most particles over all cloths")
       ->check(CLI::Range(2L, 1L << 26))
       ->capture_default_str();
-  serve_app->add_option("--web", o.web_dir, "Directory of the viewer's files")->capture_default_str();
+  serve_app->add_option("--web", o.web_dir, "Directory of the viewer's files")->envname("DRAPE_WEB")->capture_default_str();
   serve_app->add_flag("--no-web", o.no_web, "Serve no files (WebSocket and /health only)");
-  serve_app->add_option("--scenes", o.scene_dir, "Directory of scenes that load_scene can name")->capture_default_str();
+  serve_app->add_option("--scenes", o.scene_dir, "Directory of scenes that load_scene can name")
+      ->envname("DRAPE_SCENES")
+      ->capture_default_str();
   serve_app->add_option("--threads", o.threads, "Simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
   serve_app->callback([&o] {
     const int code = serve(o);
