@@ -1,6 +1,6 @@
 # Runtime support shared by the command-line tool, the tests and the benchmarks: threads, the
 # served world and its simulation thread.
-add_library(drape_runtime thread_pool.cpp served_world.cpp sim_service.cpp)
+add_library(drape_runtime thread_pool.cpp served_world.cpp sim_service.cpp run_log.cpp)
 target_include_directories(drape_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(drape_runtime PUBLIC drape::core drape_protocol Threads::Threads)
 drape_target_defaults(drape_runtime)

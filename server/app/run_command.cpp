@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "frame_codec.hpp"
+#include "run_log.hpp"
 #include "served_world.hpp"
 #include "thread_pool.hpp"
 
@@ -91,8 +92,12 @@ void add_run_command(CLI::App& app, RunOptions& options) {
   run->add_option("--out", options.out, "Output: FILE.obj for the final shape, any other name for every frame");
   run->add_option("--encoding", options.encoding, "Encoding of written frames")->check(CLI::IsMember({"f32", "q16"}));
   run->add_flag("--quiet", options.quiet, "No progress lines");
+  CLI::Option* replay =
+      run->add_option("--replay", options.replay, "Reproduce a run recorded by drape serve --record, checking each frame");
+  for (const char* scene_option : {"--scene", "--seconds", "--size", "--material", "--method", "--dt", "--fixed-dt", "--rate"})
+    replay->excludes(run->get_option(scene_option));  // the log holds the scene and the timing
   run->callback([&options] {
-    const int code = run_simulation(options);
+    const int code = options.replay.empty() ? run_simulation(options) : replay_run(options);
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }
@@ -180,6 +185,90 @@ int run_simulation(const RunOptions& o) {
     std::fprintf(stderr, "drape run: cannot write %s\n", o.out.c_str());
     return 1;
   }
+  if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
+  return 0;
+}
+
+int replay_run(const RunOptions& o) {
+  std::string error;
+  const std::optional<RunLog> log = read_run_log(o.replay, error);
+  if (!log) {
+    std::fprintf(stderr, "drape run: %s\n", error.c_str());
+    return 1;
+  }
+  std::unique_ptr<ThreadPool> pool;  // outlives the world that uses it
+  ServedWorld world(WorldLimits{log->max_particles, ""});
+  if (auto e = world.load_scene(log->scene, log->scene_name)) {
+    std::fprintf(stderr, "drape run: %s: the recorded scene: %s\n", o.replay.c_str(), e->message.c_str());
+    return 1;
+  }
+  if (o.threads > 1) {
+    pool = std::make_unique<ThreadPool>(o.threads);
+    world.set_executor(pool.get());
+  }
+  std::ofstream frames_out;
+  if (!o.out.empty()) {
+    frames_out.open(o.out, std::ios::binary);
+    if (!frames_out) {
+      std::fprintf(stderr, "drape run: cannot write %s\n", o.out.c_str());
+      return 1;
+    }
+  }
+  const protocol::Encoding encoding = *protocol::parse_encoding(o.encoding);
+  std::string buffer;
+  long frames = 0, commands = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (const RunLog::Entry& e : log->entries) {
+    auto differs = [&](const std::string& why) {
+      std::fprintf(stderr, "drape run: %s:%ld: %s\n", o.replay.c_str(), e.line, why.c_str());
+      return 3;
+    };
+    const std::string at = std::to_string(world.frame());
+    switch (e.kind) {
+      case RunLog::Entry::Kind::command:
+      case RunLog::Entry::Kind::load_scene: {
+        if (e.index != world.frame())
+          return differs("recorded after frame " + std::to_string(e.index) + ", but the replay is at frame " + at);
+        std::optional<protocol::ProtocolError> failed;
+        if (e.kind == RunLog::Entry::Kind::load_scene) {
+          failed = world.load_scene(e.body, e.scene_name);
+        } else {
+          const protocol::CheckResult checked = protocol::check_message(e.body.dump());
+          if (!checked.command) return differs("not a valid command: " + checked.error.message);
+          const Applied applied = world.apply(*checked.command);
+          failed = applied.error;
+          if (applied.changed) world.mark_all_moved();
+        }
+        if (failed) return differs("the recorded command fails on replay: " + failed->message);
+        ++commands;
+        break;
+      }
+      case RunLog::Entry::Kind::frame: {
+        const bool initial = frames == 0 && e.index == world.frame() && !e.advanced;
+        if (!initial) {
+          if (e.index != world.frame() + 1)
+            return differs("frame " + std::to_string(e.index) + " out of sequence (the replay is at frame " + at + ")");
+          if (e.advanced && !world.running())
+            return differs("frame " + std::to_string(e.index) + " advanced, but the replayed world is paused");
+          if (e.advanced)
+            world.advance(1.0 / log->rate);  // a divergence pauses it, as it did when recorded
+          else
+            world.next_frame_index();
+        }
+        const std::string hash = hash_text(frame_hash(world.simulation()));
+        if (hash != e.hash)
+          return differs("frame " + std::to_string(e.index) + " differs from the recorded run (hash " + hash +
+                         ", recorded " + e.hash + ")");
+        if (frames_out.is_open()) write_frames(frames_out, world, encoding, buffer);
+        ++frames;
+        break;
+      }
+    }
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("drape run: replayed %s: %ld frames (to index %u, t = %.6f s) and %ld commands in %.3f s; every frame "
+              "matches the recorded run bit for bit\n",
+              o.replay.c_str(), frames, world.frame(), world.simulation().time(), commands, wall);
   if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
   return 0;
 }

@@ -23,6 +23,7 @@ struct RunOptions {
   std::string out;        // .obj: the final shape; any other name: every frame, binary
   std::string encoding = "f32";
   bool quiet = false;  // no progress lines
+  std::string replay;  // run log of `drape serve --record` to reproduce; empty: simulate the scene
 };
 
 // Adds the `run` subcommand to app; its callback runs the simulation and prints to stdout.
@@ -30,5 +31,9 @@ void add_run_command(CLI::App& app, RunOptions& options);
 
 // Runs the simulation; returns the process exit code (2 if a cloth diverged).
 int run_simulation(const RunOptions& options);
+
+// Reproduces a recorded run; returns 0 if every frame matches the log's hashes, 3 at the first
+// that does not (or if the log does not fit the world), 1 if the log cannot be read.
+int replay_run(const RunOptions& options);
 
 }  // namespace drape

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "json_schema.hpp"
+#include "run_log.hpp"
 #include "served_world.hpp"
 #include "sim_service.hpp"
 #include "thread_pool.hpp"
@@ -48,6 +49,7 @@ CLI::App* add_serve_command(CLI::App& app, ServeOptions& o) {
       ->envname("DRAPE_SCENES")
       ->capture_default_str();
   serve_app->add_option("--threads", o.threads, "Simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
+  serve_app->add_option("--record", o.record, "Write a run log that drape run --replay reproduces bit for bit");
   serve_app->callback([&o] {
     const int code = serve(o);
     if (code != 0) throw CLI::RuntimeError(code);
@@ -93,9 +95,19 @@ int serve(const ServeOptions& o) {
     std::fprintf(stderr, "drape serve: %s\n", e.what());
     return 1;
   }
+  std::unique_ptr<RunRecorder> recorder;
+  if (!o.record.empty()) {
+    try {
+      recorder = std::make_unique<RunRecorder>(o.record);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "drape serve: %s\n", e.what());
+      return 1;
+    }
+  }
   ServiceOptions service_options;
   service_options.rate = o.rate;
   SimService service(world, service_options, server);
+  service.set_recorder(recorder.get());
   server.set_sink(&service);
   std::printf("drape serve: http://%s:%u/ (WebSocket at /ws, health at /health), scene \"%s\", %ld particles, %g fps\n",
               o.bind.c_str(), server.port(), world.scene_name().c_str(), world.particle_count(), o.rate);

@@ -21,6 +21,7 @@ struct ServeOptions {
   bool no_web = false;
   std::string scene_dir = DRAPE_SCENE_DIR;
   int threads = 1;  // simulation threads
+  std::string record;  // run log to write (run_log.hpp); empty: none
 };
 
 CLI::App* add_serve_command(CLI::App& app, ServeOptions& options);

@@ -92,6 +92,7 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
   m_sim = std::move(sim);
   m_labels = std::move(labels);
   m_scene_name = scene.value("name", name);
+  m_scene = scene;
   m_paused = scene.value("paused", false);
   m_steps_left = 0;
   mark_all_moved();

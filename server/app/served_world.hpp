@@ -76,11 +76,14 @@ class ServedWorld {
   // Threads for the simulation (kept across scene loads); nullptr: the calling thread only.
   void set_executor(Executor* executor);
 
+  const WorldLimits& limits() const { return m_limits; }
   Simulation& simulation() { return *m_sim; }
   const Simulation& simulation() const { return *m_sim; }
   const FrameReport& last_report() const { return m_last_report; }
   long particle_count() const;
   const std::string& scene_name() const { return m_scene_name; }
+  // The scene object the world was last loaded from (as checked; empty before the first load).
+  const nlohmann::json& scene() const { return m_scene; }
 
   // The state message (PROTOCOL.md, "state"); `shown_at` is the index of the first frame that
   // shows this state.
@@ -118,6 +121,7 @@ class ServedWorld {
   std::unique_ptr<Simulation> m_sim;
   std::map<ClothId, protocol::ClothLabel> m_labels;
   std::string m_scene_name;
+  nlohmann::json m_scene;
   bool m_paused = false;
   int m_steps_left = 0;
   std::uint32_t m_frame = 0;

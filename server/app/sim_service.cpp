@@ -47,7 +47,9 @@ void SimService::start() {
   m_window = Window{m_started};
   publish_world(m_world.frame());
   m_world.mark_all_moved();
+  if (m_recorder) m_recorder->begin(m_options.rate, m_world.limits().max_particles, m_world.scene_name(), m_world.scene());
   publish_frame();
+  record_frame(false);
   publish_stats(m_started);  // /health answers from the first request on
   m_thread = std::thread([this] { run(); });
 }
@@ -59,6 +61,7 @@ void SimService::stop() {
   }
   m_wake.notify_all();
   if (m_thread.joinable()) m_thread.join();
+  if (m_recorder) m_recorder->flush();
 }
 
 bool SimService::submit(net::ClientId client, protocol::Command command) {
@@ -141,6 +144,7 @@ void SimService::run() {
     if (!m_world.running()) {
       m_world.next_frame_index();
       publish_frame();
+      record_frame(false);
       continue;
     }
     const Clock::time_point begin = Clock::now();
@@ -153,6 +157,7 @@ void SimService::run() {
     m_window.step_seconds += std::chrono::duration<double>(end - begin).count();
     m_window.max_substeps = std::max(m_window.max_substeps, m_world.last_report().substeps);
     publish_frame();
+    record_frame(true);
     if (!diverged.empty()) report_divergence(diverged);
     if (!m_world.running()) publish_world(m_world.frame());  // a step finished, or a divergence paused it
     // Already past the next frame's due time: count it and make the next frame due now.
@@ -180,6 +185,12 @@ bool SimService::apply_queued() {
     } catch (const std::exception& e) {
       // Commands are checked before they get here; this is a defect, reported, not a crash.
       applied.error = protocol::ProtocolError{protocol::code::internal, std::string("internal error: ") + e.what(), ""};
+    }
+    if (m_recorder && !applied.error && q.command.type() != "get_state") {
+      if (q.command.type() == "load_scene")  // the scene itself, so that the log needs no scene files
+        m_recorder->load_scene(m_world.frame(), m_world.scene_name(), m_world.scene());
+      else
+        m_recorder->command(m_world.frame(), q.command.body);
     }
     if (applied.changed) m_world.mark_all_moved();
     changed = changed || applied.changed;
@@ -235,6 +246,10 @@ void SimService::publish_frame() {
   // Sent even when empty (nobody wants frames, or nothing moved): the network side keeps the
   // newest frame index for its replies.
   if (audience.clients > 0) m_output.frames(std::move(frames));
+}
+
+void SimService::record_frame(bool advanced) {
+  if (m_recorder) m_recorder->frame(m_world.frame(), advanced, m_world.simulation());
 }
 
 void SimService::report_divergence(const std::vector<DivergenceReport>& reports) {

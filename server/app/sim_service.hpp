@@ -16,6 +16,7 @@
 #include <mutex>
 #include <thread>
 
+#include "run_log.hpp"
 #include "served_world.hpp"
 #include "server_link.hpp"
 
@@ -32,6 +33,10 @@ class SimService : public net::CommandSink {
   // The world must outlive the service; the thread owns it between start() and stop().
   SimService(ServedWorld& world, ServiceOptions options, net::ServerOutput& output);
   ~SimService() override;
+
+  // Records every applied command and published frame (before start(); the recorder must
+  // outlive the service).
+  void set_recorder(RunRecorder* recorder) { m_recorder = recorder; }
 
   void start();
   void stop();  // joins the thread
@@ -51,6 +56,7 @@ class SimService : public net::CommandSink {
   bool apply_queued();                         // true if the world changed; sends the new state, then the replies
   void publish_world(std::uint32_t shown_at);  // index of the first frame showing this state
   void publish_frame();
+  void record_frame(bool advanced);
   void publish_stats(Clock::time_point now);
   void report_divergence(const std::vector<DivergenceReport>& reports);
 
@@ -58,6 +64,7 @@ class SimService : public net::CommandSink {
   ServiceOptions m_options;
   net::ServerOutput& m_output;
   std::thread m_thread;
+  RunRecorder* m_recorder = nullptr;
 
   std::mutex m_mutex;  // guards the fields below it
   std::condition_variable m_wake;
