@@ -92,6 +92,7 @@ void add_run_command(CLI::App& app, RunOptions& options) {
   run->add_option("--out", options.out, "Output: FILE.obj for the final shape, any other name for every frame");
   run->add_option("--encoding", options.encoding, "Encoding of written frames")->check(CLI::IsMember({"f32", "q16"}));
   run->add_flag("--quiet", options.quiet, "No progress lines");
+  run->add_flag("--json", options.json, "Print the summary as one JSON object (and nothing else) on stdout");
   CLI::Option* replay =
       run->add_option("--replay", options.replay, "Reproduce a run recorded by drape serve --record, checking each frame");
   for (const char* scene_option : {"--scene", "--seconds", "--size", "--material", "--method", "--dt", "--fixed-dt", "--rate"})
@@ -144,12 +145,20 @@ int run_simulation(const RunOptions& o) {
   const int frames = static_cast<int>(std::ceil(o.seconds * o.rate - 1e-9));
   const double frame = 1.0 / o.rate;
   const long particles = world.particle_count();
-  std::printf("drape run: scene \"%s\", %zu cloth(s), %ld particles, %s, %d thread(s), %d frames of %.4g s\n",
-              world.scene_name().c_str(), sim.cloth_ids().size(), particles,
-              std::string(method_name(stepping.method)).c_str(), o.threads, frames, frame);
-  for (ClothId id : sim.cloth_ids())
-    std::printf("  cloth %d: %d x %d, stable-step estimate %.3e s (omega_max %.1f rad/s)\n", id, sim.model(id).nx,
-                sim.model(id).ny, sim.stability(id).stable_dt, sim.stability(id).omega_max);
+  if (!o.json) {
+    std::printf("drape run: scene \"%s\", %zu cloth(s), %ld particles, %s, %d thread(s), %d frames of %.4g s\n",
+                world.scene_name().c_str(), sim.cloth_ids().size(), particles,
+                std::string(method_name(stepping.method)).c_str(), o.threads, frames, frame);
+    for (ClothId id : sim.cloth_ids())
+      std::printf("  cloth %d: %d x %d, stable-step estimate %.3e s (omega_max %.1f rad/s)\n", id, sim.model(id).nx,
+                  sim.model(id).ny, sim.stability(id).stable_dt, sim.stability(id).omega_max);
+  }
+  json summary{{"scene", world.scene_name()},
+               {"method", method_name(stepping.method)},
+               {"threads", o.threads},
+               {"particles", particles},
+               {"frames", frames},
+               {"diverged", json::array()}};
   const auto start = std::chrono::steady_clock::now();
   auto last_progress = start;
   long particle_steps = 0;
@@ -159,8 +168,11 @@ int run_simulation(const RunOptions& o) {
       if (!sim.asleep(id))
         particle_steps += static_cast<long>(sim.substeps_for(id, frame)) * sim.model(id).particle_count();
     if (!diverged.empty()) {
-      for (const DivergenceReport& d : diverged)
-        std::printf("cloth %d diverged at t = %.4f s: %s\n", d.cloth, d.time, d.reason.c_str());
+      for (const DivergenceReport& d : diverged) {
+        summary["diverged"].push_back({{"cloth", d.cloth}, {"time", d.time}, {"reason", d.reason}});
+        if (!o.json) std::printf("cloth %d diverged at t = %.4f s: %s\n", d.cloth, d.time, d.reason.c_str());
+      }
+      if (o.json) std::printf("%s\n", summary.dump(2).c_str());
       return 2;
     }
     if (frames_out.is_open()) write_frames(frames_out, world, encoding, buffer);
@@ -172,20 +184,41 @@ int run_simulation(const RunOptions& o) {
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("simulated %.3f s in %.3f s wall, %.2fx real time, %.1f ns per particle-step\n", sim.time(), wall,
-              wall > 0.0 ? sim.time() / wall : 0.0,
-              particle_steps > 0 ? wall * 1e9 / static_cast<double>(particle_steps) : 0.0);
+  const double ns_per_particle_step = particle_steps > 0 ? wall * 1e9 / static_cast<double>(particle_steps) : 0.0;
+  if (!o.json)
+    std::printf("simulated %.3f s in %.3f s wall, %.2fx real time, %.1f ns per particle-step\n", sim.time(), wall,
+                wall > 0.0 ? sim.time() / wall : 0.0, ns_per_particle_step);
+  summary["time"] = sim.time();
+  summary["wall"] = wall;
+  summary["realtime_factor"] = wall > 0.0 ? sim.time() / wall : 0.0;
+  summary["ns_per_particle_step"] = ns_per_particle_step;
+  summary["cloths"] = json::array();
   for (ClothId id : sim.cloth_ids()) {
     const Energy e = sim.energy(id);
-    std::printf(
-        "  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n", id,
-        e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id), sim.asleep(id) ? " (asleep)" : "");
+    if (!o.json)
+      std::printf(
+          "  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n",
+          id, e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id), sim.asleep(id) ? " (asleep)" : "");
+    const Field3& x = sim.positions(id);
+    const Eigen::RowVector3d lo = x.colwise().minCoeff(), hi = x.colwise().maxCoeff();
+    summary["cloths"].push_back(
+        {{"id", id},
+         {"nx", sim.model(id).nx},
+         {"ny", sim.model(id).ny},
+         {"energy", {{"kinetic", e.kinetic}, {"elastic", e.elastic}, {"gravity", e.gravity}, {"total", e.total()}}},
+         {"max_strain", sim.max_strain(id)},
+         {"asleep", sim.asleep(id)},
+         {"stable_dt", sim.stability(id).stable_dt},
+         {"bounds", {{"min", {lo(0), lo(1), lo(2)}}, {"max", {hi(0), hi(1), hi(2)}}}}});
   }
   if (write_obj_file && !write_obj(o.out, sim)) {
     std::fprintf(stderr, "drape run: cannot write %s\n", o.out.c_str());
     return 1;
   }
-  if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
+  if (o.json)
+    std::printf("%s\n", summary.dump(2).c_str());
+  else if (!o.out.empty())
+    std::printf("wrote %s\n", o.out.c_str());
   return 0;
 }
 

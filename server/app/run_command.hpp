@@ -23,6 +23,7 @@ struct RunOptions {
   std::string out;        // .obj: the final shape; any other name: every frame, binary
   std::string encoding = "f32";
   bool quiet = false;  // no progress lines
+  bool json = false;   // the summary as one JSON object on stdout
   std::string replay;  // run log of `drape serve --record` to reproduce; empty: simulate the scene
 };
 

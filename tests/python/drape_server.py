@@ -13,6 +13,8 @@ import sys
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "protocol" / "python"))
 DRAPE = os.environ.get("DRAPE_BINARY", "drape")
+if os.sep in DRAPE:
+    DRAPE = os.path.abspath(DRAPE)  # the examples run in other directories
 PYTHON = "/usr/bin/python3"  # Debian's, which sees python3-websockets and python3-numpy
 
 

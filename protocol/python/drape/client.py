@@ -201,6 +201,9 @@ class Client:
                 del self.frames[gone]
         elif kind == "topology":
             nx, ny = message["nx"], message["ny"]
+            held = self.frames.get(message["cloth"])
+            if held is not None and held.vertex_count != nx * ny:
+                del self.frames[message["cloth"]]  # a frame of the old grid
             self.topologies[message["cloth"]] = Topology(
                 message["cloth"],
                 nx,
@@ -397,11 +400,16 @@ class Client:
 
     async def step(self, frames: int = 1, wait: bool = False):
         """Advances ``frames`` frames at the frame rate, then pauses; the reply's ``last_frame``
-        is the index of the last one. With ``wait``, returns once that frame has arrived."""
+        is the index of the last one. With ``wait``, returns once the step has ended: the state
+        that says so has arrived (``steps_left`` 0), after the last frame, or earlier if a
+        divergence or another client's pause or resume cut it short."""
         reply = await self.command("step", frames=frames)
         if wait:
-            timeout = 10.0 + 2.0 * frames / self.hello.get("rate", 60.0)
-            await self.wait_for(lambda: self.frame_index >= reply["last_frame"], timeout)
+
+            def ended():
+                return self.state["steps_left"] == 0 and self.state["frame"] >= reply["frame"]
+
+            await self.wait_for(ended, 10.0 + 2.0 * frames / self.hello.get("rate", 60.0))
         return reply
 
     async def set_integrator(
@@ -483,11 +491,12 @@ class Client:
         ``frames`` False for JSON messages only. Returns the reply (the settings now)."""
         return await self.command("subscribe", rate=rate, encoding=encoding, frames=frames)
 
-    async def load_scene(self, name: Optional[str] = None, scene: Optional[Dict[str, Any]] = None) -> str:
+    async def load_scene(self, name: Optional[str] = None, scene: Optional[Dict[str, Any]] = None):
         """Replaces the world with a scene of the server's directory (``name``) or an inline
-        ``scene`` object; returns the scene's name. (The new state, and the topologies, arrive
-        before the reply, so ``state`` already shows the new world.)"""
-        return (await self.command("load_scene", name=name, scene=scene))["scene"]
+        ``scene`` object. The reply carries the scene's name as ``scene``; its ``frame`` is the
+        first frame of the new world (``frames`` may still hold the old world's last frames of
+        cloth ids that exist in both). The new state and topologies arrive before the reply."""
+        return await self.command("load_scene", name=name, scene=scene)
 
     async def snapshot(self, name: Optional[str] = None):
         """Saves the whole world under ``name`` (default "default")."""
