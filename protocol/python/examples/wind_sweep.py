@@ -29,24 +29,29 @@ SCENE = {
 COEFFICIENT = 0.001  # N*s/m per particle: at 10 m/s the push is about the particle's weight
 
 
-async def sweep(url, speeds, settle):
+FIELDS = ["wind_speed_m_s", "max_deflection_m", "mean_deflection_m", "last_change_m"]
+
+
+async def sweep(url, speeds, settle, out):
+    """Steps the sheet at each speed and appends its row to the CSV file as soon as it is known."""
     async with drape.connect(url) as client:
         await client.load_scene(scene=SCENE)
         rate = client.hello["rate"]
         settle_frames = max(2, round(settle * rate))
         tail_frames = min(settle_frames - 1, max(1, round(0.25 * rate)))
-        rows = []
-        for speed in speeds:
-            await client.reset(0)
-            await client.set_params(0, wind=drape.wind("viscous", velocity=[0, 0, speed], coefficient=COEFFICIENT))
-            await client.step(settle_frames - tail_frames, wait=True)
-            before = float(np.abs(client.positions(0)[:, 2]).max())
-            await client.step(tail_frames, wait=True)
-            z = np.abs(client.positions(0)[:, 2])
-            rows.append({"wind_speed_m_s": speed, "max_deflection_m": float(z.max()),
-                         "mean_deflection_m": float(z.mean()), "last_change_m": abs(float(z.max()) - before)})
-            print(f"wind {speed:6.2f} m/s: max deflection {z.max():.4f} m, mean {z.mean():.4f} m", flush=True)
-        return rows
+        with open(out, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(FIELDS)
+            for speed in speeds:
+                await client.reset(0)
+                await client.set_params(0, wind=drape.wind("viscous", velocity=[0, 0, speed], coefficient=COEFFICIENT))
+                await client.step(settle_frames - tail_frames, wait=True)
+                before = float(np.abs(client.positions(0)[:, 2]).max())
+                await client.step(tail_frames, wait=True)
+                z = np.abs(client.positions(0)[:, 2])
+                writer.writerow([speed, float(z.max()), float(z.mean()), abs(float(z.max()) - before)])
+                f.flush()
+                print(f"wind {speed:6.2f} m/s: max deflection {z.max():.4f} m, mean {z.mean():.4f} m", flush=True)
 
 
 def main():
@@ -56,11 +61,7 @@ def main():
     parser.add_argument("--settle", type=float, default=3.0, help="simulated seconds per speed")
     parser.add_argument("--out", default="wind_sweep.csv", help="CSV file to write")
     args = parser.parse_args()
-    rows = asyncio.run(sweep(args.url, [float(s) for s in args.speeds.split(",")], args.settle))
-    with open(args.out, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    asyncio.run(sweep(args.url, [float(s) for s in args.speeds.split(",")], args.settle, args.out))
     print(f"wrote {args.out}")
 
 
