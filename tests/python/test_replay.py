@@ -40,8 +40,10 @@ async def drive(url, received):
         await client.add_obstacle("box", center=[0.3, -0.6, 0.2], half_extents=[0.3, 0.1, 0.3])
         await asyncio.sleep(0.15)
         await client.release(0, 31 * 32 + 16)
-        await client.pause()
-        await client.set_material("silk")  # a change while paused: a frame that does not advance
+        paused = await client.pause()
+        await client.wait_frame(paused["frame"])  # published before the next change is applied
+        changed = await client.set_material("silk")  # a change while paused: a frame that does not advance
+        await client.wait_frame(changed["frame"])
         await client.step(6, wait=True)
         await client.snapshot("mid")
         await client.resume()
