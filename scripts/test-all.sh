@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
 #  1. Release build with warnings as errors, all tests (C++, the Python and Node clients and
-#     examples, replay, the viewer in headless Chromium, and the container built and run with
-#     podman);
+#     examples, replay, the viewer in headless Chromium); then the container test (the image
+#     built and run with podman), in the background while the sanitized build compiles (it is
+#     mostly downloads and a compile; no test runs beside it);
 #  2. AddressSanitizer + UndefinedBehaviorSanitizer build: the core, protocol and server tests,
 #     and the Python tests against the sanitized server (the end-to-end rate test runs in the
 #     Release build only: sanitizers slow it by design);
@@ -15,11 +16,25 @@ bash scripts/install.sh test
 echo "== release build (warnings are errors) =="
 cmake --preset ci
 cmake --build --preset ci
-ctest --preset ci
+ctest --preset ci -LE container
+
+echo "== container test (in the background while the sanitized build compiles) =="
+container_log="build/ci/container-test.log"
+ctest --preset ci -L container > "$container_log" 2>&1 &
+container_job=$!
+trap 'kill "$container_job" 2> /dev/null || true' EXIT  # a failure below stops it too
 
 echo "== AddressSanitizer + UBSan build =="
 cmake --preset asan
 cmake --build --preset asan --target drape_core_tests drape_server_tests drape_integration_tests
+
+echo "== container test =="
+container_status=0
+wait "$container_job" || container_status=$?
+cat "$container_log"
+[ "$container_status" -eq 0 ] || exit "$container_status"
+
+echo "== AddressSanitizer + UBSan tests =="
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --preset asan -E 'TwentyClientsKeepTheirRate' -LE 'web|browser|container'
 
