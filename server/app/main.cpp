@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/bench_command.hpp"
 #include "health_command.hpp"
 #include "run_command.hpp"
 #include "serve_command.hpp"
@@ -15,6 +16,8 @@ int main(int argc, char** argv) {
   drape::add_serve_command(app, serve);
   drape::ProtocolDocsOptions docs;
   drape::add_protocol_docs_command(app, docs);
+  drape::BenchCommandOptions bench;
+  drape::add_bench_command(app, bench);
   drape::HealthOptions health;
   drape::add_health_command(app, health);
   try {

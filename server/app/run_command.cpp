@@ -93,9 +93,10 @@ void add_run_command(CLI::App& app, RunOptions& options) {
   run->add_option("--encoding", options.encoding, "Encoding of written frames")->check(CLI::IsMember({"f32", "q16"}));
   run->add_flag("--quiet", options.quiet, "No progress lines");
   run->add_flag("--json", options.json, "Print the summary as one JSON object (and nothing else) on stdout");
-  CLI::Option* replay =
-      run->add_option("--replay", options.replay, "Reproduce a run recorded by drape serve --record, checking each frame");
-  for (const char* scene_option : {"--scene", "--seconds", "--size", "--material", "--method", "--dt", "--fixed-dt", "--rate"})
+  CLI::Option* replay = run->add_option("--replay", options.replay,
+                                        "Reproduce a run recorded by drape serve --record, checking each frame");
+  for (const char* scene_option :
+       {"--scene", "--seconds", "--size", "--material", "--method", "--dt", "--fixed-dt", "--rate"})
     replay->excludes(run->get_option(scene_option));  // the log holds the scene and the timing
   run->callback([&options] {
     const int code = options.replay.empty() ? run_simulation(options) : replay_run(options);
@@ -197,8 +198,8 @@ int run_simulation(const RunOptions& o) {
     const Energy e = sim.energy(id);
     if (!o.json)
       std::printf(
-          "  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n",
-          id, e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id), sim.asleep(id) ? " (asleep)" : "");
+          "  cloth %d: energy kinetic %.6e J, elastic %.6e J, gravity %.6e J, total %.6e J; max strain %.4f %%%s\n", id,
+          e.kinetic, e.elastic, e.gravity, e.total(), 100.0 * sim.max_strain(id), sim.asleep(id) ? " (asleep)" : "");
     const Field3& x = sim.positions(id);
     const Eigen::RowVector3d lo = x.colwise().minCoeff(), hi = x.colwise().maxCoeff();
     summary["cloths"].push_back(
@@ -299,9 +300,10 @@ int replay_run(const RunOptions& o) {
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("drape run: replayed %s: %ld frames (to index %u, t = %.6f s) and %ld commands in %.3f s; every frame "
-              "matches the recorded run bit for bit\n",
-              o.replay.c_str(), frames, world.frame(), world.simulation().time(), commands, wall);
+  std::printf(
+      "drape run: replayed %s: %ld frames (to index %u, t = %.6f s) and %ld commands in %.3f s; every frame "
+      "matches the recorded run bit for bit\n",
+      o.replay.c_str(), frames, world.frame(), world.simulation().time(), commands, wall);
   if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
   return 0;
 }

@@ -43,7 +43,9 @@ CLI::App* add_serve_command(CLI::App& app, ServeOptions& o) {
   serve_app->add_option("--max-particles", o.max_particles, "Most particles over all cloths")
       ->check(CLI::Range(2L, 1L << 26))
       ->capture_default_str();
-  serve_app->add_option("--web", o.web_dir, "Directory of the viewer's files")->envname("DRAPE_WEB")->capture_default_str();
+  serve_app->add_option("--web", o.web_dir, "Directory of the viewer's files")
+      ->envname("DRAPE_WEB")
+      ->capture_default_str();
   serve_app->add_flag("--no-web", o.no_web, "Serve no files (WebSocket and /health only)");
   serve_app->add_option("--scenes", o.scene_dir, "Directory of scenes that load_scene can name")
       ->envname("DRAPE_SCENES")

@@ -20,7 +20,7 @@ struct ServeOptions {
   std::string web_dir = DRAPE_WEB_DIR;
   bool no_web = false;
   std::string scene_dir = DRAPE_SCENE_DIR;
-  int threads = 1;  // simulation threads
+  int threads = 1;     // simulation threads
   std::string record;  // run log to write (run_log.hpp); empty: none
 };
 

@@ -47,7 +47,8 @@ void SimService::start() {
   m_window = Window{m_started};
   publish_world(m_world.frame());
   m_world.mark_all_moved();
-  if (m_recorder) m_recorder->begin(m_options.rate, m_world.limits().max_particles, m_world.scene_name(), m_world.scene());
+  if (m_recorder)
+    m_recorder->begin(m_options.rate, m_world.limits().max_particles, m_world.scene_name(), m_world.scene());
   publish_frame();
   record_frame(false);
   publish_stats(m_started);  // /health answers from the first request on

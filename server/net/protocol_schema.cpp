@@ -181,7 +181,9 @@ std::vector<Field> obstacle_fields(bool shape_required) {
           number("static_friction", "", "mu_s: a particle sticks while |v_t| <= mu_s |dv_n|", 0, 10, false, "0.5"),
           number("kinetic_friction", "", "mu_k <= mu_s: sliding friction", 0, 10, false, "0.4"),
           number("restitution", "", "e: inward normal velocity becomes -e v_n", 0, 1, false, "0"),
-          number("relaxation", "", "c: extra outward velocity c d / dt for depth d", 0, 1, false, "0")};
+          number("relaxation", "",
+                 "c: extra outward velocity c min(d / dt, |u| + 1 m/s) for depth d, u the obstacle velocity", 0, 1,
+                 false, "0")};
 }
 
 const ObjectDef& obstacle_fields_def() {

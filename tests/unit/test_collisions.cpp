@@ -179,5 +179,27 @@ TEST(Collisions, RisingFloorLiftsWhatRestsOnIt) {
   EXPECT_NEAR(sim.velocities(id)(0, 1), 0.5, 1e-9);
 }
 
+// A floor that appears 0.3 m above two resting particles (a deep overlap) puts them on its
+// surface; the relaxation then pushes them out at c (|u| + 1 m/s), not at c d / h = 300 m/s.
+TEST(Collisions, RelaxationOfADeepOverlapIsCapped) {
+  for (const double floor_speed : {0.0, 0.5}) {
+    Simulation sim;
+    const ClothId id = add_resting_pair(sim);
+    Obstacle floor;
+    floor.shape = ObstacleShape::plane;
+    floor.center = {0.0, 0.3, 0.0};
+    floor.velocity = {0.0, floor_speed, 0.0};
+    floor.contact = {0.5, 0.4, 0.0, 1.0};  // relaxation c = 1
+    sim.add_obstacle(floor);
+    Stepping stepping;
+    stepping.dt = 1e-3;
+    stepping.auto_dt = false;
+    sim.set_stepping(stepping);
+    sim.advance(1e-3);  // one step
+    EXPECT_NEAR(sim.positions(id)(0, 1), 0.3 + floor_speed * 1e-3, 1e-12) << floor_speed;
+    EXPECT_NEAR(sim.velocities(id)(0, 1), floor_speed + 1.0 * (floor_speed + 1.0), 1e-12) << floor_speed;
+  }
+}
+
 }  // namespace
 }  // namespace drape

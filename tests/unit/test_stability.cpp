@@ -2,10 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "drape/core/accelerations.hpp"
 #include "drape/core/scenes.hpp"
 #include "test_support.hpp"
 
@@ -34,37 +32,13 @@ TEST(Stability, EstimateMatchesTheoryForUndampedSprings) {
   EXPECT_EQ(estimate_stability(m, Method::explicit_euler).stable_dt, 0.0);
 }
 
-// Highest natural frequency of the finite cloth at rest: from the dense stiffness matrix
-// K = -m d(a)/d(x), built column by column from the force function.
-double finite_omega_max(const ClothSpec& spec) {
-  const ClothModel m = make_cloth_model(spec);
-  const Field3 x0 = initial_positions(spec);
-  const Field3 v = Field3::Zero(x0.rows(), 3);
-  const Eigen::Index n = x0.rows();
-  Eigen::MatrixXd k(3 * n, 3 * n);
-  const double eps = 1e-7;
-  Field3 a_plus, a_minus;
-  for (Eigen::Index col = 0; col < 3 * n; ++col) {
-    Field3 x = x0;
-    x(col % n, col / n) += eps;
-    accelerations(m, x, v, a_plus);
-    x(col % n, col / n) -= 2 * eps;
-    accelerations(m, x, v, a_minus);
-    const Field3 da = (a_plus - a_minus) / (2 * eps);
-    k.col(col) = -m.mass * Eigen::Map<const Eigen::VectorXd>(da.data(), 3 * n);
-  }
-  const Eigen::MatrixXd sym = 0.5 * (k + k.transpose());
-  return std::sqrt(
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff() / m.mass);
-}
-
 TEST(Stability, EstimateBoundsTheFiniteClothTightly) {
   for (const auto& [name, material] :
        {std::pair{"canvas", *material_preset("canvas")}, std::pair{"silk", *material_preset("silk")},
         std::pair{"knit", *material_preset("knit")}}) {
     ClothSpec spec = scenes::swinging_cloth(12);
     spec.material = material;
-    const double exact = finite_omega_max(spec);
+    const double exact = highest_mode(spec).omega;
     const double bound = estimate_stability(make_cloth_model(spec), Method::rk4).omega_max;
     EXPECT_GE(bound, exact * (1.0 - 1e-6)) << name;
     EXPECT_LE(bound, exact * 1.10) << name;

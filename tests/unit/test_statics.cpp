@@ -12,14 +12,6 @@
 namespace drape {
 namespace {
 
-Stepping fixed(Method method, double dt) {
-  Stepping s;
-  s.method = method;
-  s.dt = dt;
-  s.auto_dt = false;
-  return s;
-}
-
 TEST(Statics, FreeFallIsExact) {
   // Springs at rest exert nothing, so every particle falls with x = x0 + 1/2 g t^2: RK4 and
   // velocity Verlet integrate a constant acceleration exactly. What remains is rounding: rest
@@ -29,7 +21,7 @@ TEST(Statics, FreeFallIsExact) {
     ClothSpec spec = scenes::swinging_cloth(8);
     spec.pins = PinPreset::none;
     const ClothId id = sim.add_cloth(spec);
-    sim.set_stepping(fixed(method, 2e-4));
+    sim.set_stepping(fixed_step(method, 2e-4));
     const Field3 start = sim.positions(id);
     test::run_frames(sim, 30, 1.0 / 60.0);
     const double t = sim.time();
@@ -70,7 +62,7 @@ TEST(Statics, PinnedParticlesNeverMove) {
   for (Method method : all_methods()) {
     Simulation sim;
     const ClothId id = sim.add_cloth(scenes::hanging_cloth(16));
-    Stepping stepping = fixed(method, 2e-4);
+    Stepping stepping = fixed_step(method, 2e-4);
     stepping.tolerance = 1e-5;
     sim.set_stepping(stepping);
     sim.set_sleep(SleepSettings{false});
@@ -94,7 +86,7 @@ TEST(Statics, KinematicPinFollowsItsPrescribedPath) {
   const Vec3 start = sim.positions(id).row(corner).transpose();
   const Vec3 velocity(0.2, 0.0, -0.1);
   sim.pin(id, corner, start, velocity);
-  sim.set_stepping(fixed(Method::rk4, 2e-4));
+  sim.set_stepping(fixed_step(Method::rk4, 2e-4));
   test::run_frames(sim, 30, 1.0 / 60.0);
   const Vec3 end = sim.positions(id).row(corner).transpose();
   EXPECT_LT((end - (start + sim.time() * velocity)).norm(), 1e-12);
@@ -104,7 +96,7 @@ TEST(Statics, KinematicPinFollowsItsPrescribedPath) {
 TEST(Statics, GrabDragsTheParticleToItsTarget) {
   Simulation sim;
   const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
-  sim.set_stepping(fixed(Method::rk4, 2e-4));
+  sim.set_stepping(fixed_step(Method::rk4, 2e-4));
   const int middle = sim.model(id).index(6, 6);
   const Vec3 target(0.3, 0.4, 0.5);
   sim.grab(id, middle, target);

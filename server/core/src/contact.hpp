@@ -6,7 +6,9 @@
 //  1. projection: x moves to the nearest surface point; d is the penetration depth.
 //  2. normal: with the relative velocity w = v - u split into w_n = (w . n) n and w_t, an
 //     approaching particle (w . n < 0) gets dv_n = -(1 + e) (w . n) >= 0, so w . n becomes
-//     -e (w . n); the relaxation adds c d / h along n.
+//     -e (w . n); the relaxation adds c min(d / h, |u| + 1 m/s) along n: it pushes a particle
+//     out of a moving obstacle at up to c times the obstacle's speed, and a deep overlap (an
+//     obstacle placed over a cloth, already undone by the projection) does not fling it.
 //  3. Coulomb friction bounded by the normal velocity change dv_n:
 //     static, |w_t| <= mu_s dv_n: w_t becomes 0 and the particle is put back where it touched
 //       the surface, carried by the obstacle (the surface point nearest x_prev + u h), so a
@@ -22,6 +24,8 @@
 #include "drape/core/obstacle.hpp"
 
 namespace drape::detail {
+
+constexpr double kMaxRelaxationSpeed = 1.0;  // m/s, relative to the obstacle's own speed
 
 // Nearest point of the obstacle's surface to q (q may be inside or outside).
 inline Vec3 nearest_surface_point(const Obstacle& o, const Vec3& q) {
@@ -49,7 +53,8 @@ inline void resolve_contact(const Obstacle& o, const Penetration& hit, const Vec
   const double wn = w.dot(n);
   const Vec3 wt = w - wn * n;
   const double dvn = wn < 0.0 ? -(1.0 + c.restitution) * wn : 0.0;
-  const double wn_after = wn + dvn + c.relaxation * hit.depth / h;
+  const double relax = c.relaxation * std::min(hit.depth / h, o.velocity.norm() + kMaxRelaxationSpeed);
+  const double wn_after = wn + dvn + relax;
   const double slip = wt.norm();
   Vec3 wt_after = Vec3::Zero();
   x = hit.surface;

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
+
+#include "drape/core/accelerations.hpp"
 #include "lattice_kernel.hpp"
 
 namespace drape {
@@ -66,6 +69,31 @@ struct Mode {
 };
 
 }  // namespace
+
+NormalMode highest_mode(const ClothSpec& spec) {
+  const ClothModel m = make_cloth_model(spec);
+  const Field3 x0 = initial_positions(spec);
+  const Field3 v = Field3::Zero(x0.rows(), 3);
+  const Eigen::Index n = x0.rows();
+  Eigen::MatrixXd k(3 * n, 3 * n);  // column c: -m d(a)/d(x_c), x_c = component c / n of particle c % n
+  const double eps = 1e-7;          // m
+  Field3 a_plus, a_minus;
+  for (Eigen::Index col = 0; col < 3 * n; ++col) {
+    Field3 x = x0;
+    x(col % n, col / n) += eps;
+    accelerations(m, x, v, a_plus);
+    x(col % n, col / n) -= 2 * eps;
+    accelerations(m, x, v, a_minus);
+    const Field3 da = (a_plus - a_minus) / (2 * eps);
+    k.col(col) = -m.mass * Eigen::Map<const Eigen::VectorXd>(da.data(), 3 * n);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (k + k.transpose()));
+  const Eigen::Index top = 3 * n - 1;  // eigenvalues come in increasing order
+  NormalMode mode;
+  mode.omega = std::sqrt(std::max(eigen.eigenvalues()(top), 0.0) / m.mass);
+  mode.shape = Eigen::Map<const Field3>(eigen.eigenvectors().col(top).data(), n, 3);
+  return mode;
+}
 
 double amplification(Method method, double omega, double gamma, double h) {
   const double w2 = omega * omega;

@@ -40,4 +40,13 @@ struct Stepping {
 // Empty if valid, otherwise a readable reason.
 std::string validate(const Stepping& stepping);
 
+// Steps of exactly dt (s), not capped by the stable-step estimate: for convergence studies.
+inline Stepping fixed_step(Method method, double dt) {
+  Stepping s;
+  s.method = method;
+  s.dt = dt;
+  s.auto_dt = false;
+  return s;
+}
+
 }  // namespace drape

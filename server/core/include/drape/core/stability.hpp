@@ -27,6 +27,16 @@ struct StabilityEstimate {
 // (geometric) stiffness k * strain / (1 + strain) across each spring.
 StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain = 0.0);
 
+// The highest normal mode of the finite cloth at rest, exactly: from the dense stiffness matrix
+// K = -m da/dx (3n x 3n, built by central differences of the force function), its largest
+// eigenvalue lambda (omega = sqrt(lambda / m), rad/s) and eigenvector (n x 3, unit norm).
+// O(n^3): for cloths of a few hundred particles (tests, benchmarks).
+struct NormalMode {
+  double omega = 0.0;  // rad/s
+  Field3 shape;        // (n x 3) displacement per particle, Frobenius norm 1
+};
+NormalMode highest_mode(const ClothSpec& spec);
+
 // Spectral radius of one step of size h of the method on x'' = -omega^2 x - gamma x'.
 double amplification(Method method, double omega, double gamma, double h);
 

@@ -1,0 +1,105 @@
+#include "bench_command.hpp"
+
+#include <CLI/CLI.hpp>
+#include <cstdarg>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+
+#include "suites.hpp"
+
+namespace drape {
+namespace {
+
+using SuiteFunction = std::function<bench::SuiteResult(const bench::BenchOptions&)>;
+
+const std::map<std::string, SuiteFunction>& suites() {
+  static const std::map<std::string, SuiteFunction> all{{"precision", bench::precision_suite},
+                                                        {"stability", bench::stability_suite},
+                                                        {"throughput", bench::throughput_suite}};
+  return all;
+}
+
+bool write_file(const std::filesystem::path& path, const std::string& content) {
+  std::ofstream out(path, std::ios::binary);
+  out << content;
+  return static_cast<bool>(out);
+}
+
+}  // namespace
+
+namespace bench {
+void progress(const BenchOptions& options, const char* format, ...) {
+  if (!options.progress) return;
+  std::va_list args;
+  va_start(args, format);
+  std::fputs("  ", stderr);
+  std::vfprintf(stderr, format, args);
+  std::fputc('\n', stderr);
+  va_end(args);
+}
+}  // namespace bench
+
+void add_bench_command(CLI::App& app, BenchCommandOptions& o) {
+  CLI::App* bench = app.add_subcommand("bench", "Measure speed and accuracy: tables, CSV and SVG plots");
+  std::vector<std::string> names{"all"};
+  for (const auto& [name, suite] : suites()) names.push_back(name);
+  bench->add_option("suite", o.suite, "Suite to run, or all")->required()->check(CLI::IsMember(names));
+  bench->add_flag("--json", o.json, "Print one JSON object on stdout instead of the tables");
+  bench->add_flag("--quick", o.quick, "A reduced sweep that finishes in under a minute");
+  bench->add_option("--out", o.out, "Directory for the CSV and SVG files")->capture_default_str();
+  bench->callback([&o] {
+    const int code = run_bench(o);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+int run_bench(const BenchCommandOptions& o) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) {
+    std::fprintf(stderr, "drape bench: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str());
+    return 1;
+  }
+  bench::BenchOptions options;
+  options.quick = o.quick;
+  nlohmann::json report{{"quick", o.quick}, {"suites", nlohmann::json::object()}};
+  bool all_passed = true;
+  for (const auto& [name, suite] : suites()) {
+    if (o.suite != "all" && o.suite != name) continue;
+    std::fprintf(stderr, "drape bench %s%s\n", name.c_str(), o.quick ? " (quick)" : "");
+    const bench::SuiteResult result = suite(options);
+    nlohmann::json suite_json{{"figures", result.figures},
+                              {"checks", nlohmann::json::array()},
+                              {"tables", nlohmann::json::object()},
+                              {"files", nlohmann::json::array()}};
+    for (const bench::Table& table : result.tables) {
+      if (!o.json) bench::print_table(stdout, table);
+      const fs::path path = fs::path(o.out) / (table.name + ".csv");
+      if (!write_file(path, bench::csv_of(table))) std::fprintf(stderr, "drape bench: cannot write %s\n", path.c_str());
+      suite_json["tables"][table.name] = bench::json_of(table);
+      suite_json["files"].push_back(path.string());
+    }
+    for (const bench::Plot& plot : result.plots) {
+      const fs::path path = fs::path(o.out) / (plot.name + ".svg");
+      if (!write_file(path, bench::svg_of(plot))) std::fprintf(stderr, "drape bench: cannot write %s\n", path.c_str());
+      suite_json["files"].push_back(path.string());
+    }
+    if (!o.json) std::printf("\n%s checks:\n", name.c_str());
+    for (const bench::Check& check : result.checks) {
+      all_passed = all_passed && check.passed;
+      suite_json["checks"].push_back({{"name", check.name}, {"passed", check.passed}, {"detail", check.detail}});
+      if (!o.json)
+        std::printf("  %s  %s: %s\n", check.passed ? "pass" : "FAIL", check.name.c_str(), check.detail.c_str());
+    }
+    if (!o.json) std::printf("wrote %zu files to %s\n", suite_json["files"].size(), o.out.c_str());
+    report["suites"][name] = std::move(suite_json);
+  }
+  report["passed"] = all_passed;
+  if (o.json) std::printf("%s\n", report.dump(2).c_str());
+  return all_passed ? 0 : 1;
+}
+
+}  // namespace drape

@@ -1,0 +1,25 @@
+#pragma once
+// `drape bench SUITE [--json] [--quick] [--out DIR]`: Drape measures itself. Prints each
+// suite's tables (or, with --json, one JSON object), writes them as CSV and its plots as SVG
+// under --out, and exits 1 if a figure the suite promises (an order, a bound, zero
+// divergences) is not met.
+
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace drape {
+
+struct BenchCommandOptions {
+  std::string suite;
+  bool json = false;
+  bool quick = false;
+  std::string out = "bench-results";
+};
+
+void add_bench_command(CLI::App& app, BenchCommandOptions& options);
+int run_bench(const BenchCommandOptions& options);
+
+}  // namespace drape

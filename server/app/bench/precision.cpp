@@ -1,0 +1,251 @@
+// The precision suite: run time against error (a work-precision diagram).
+//
+// Each reference scene is integrated over a horizon on which its motion is smooth, by every
+// method at a sweep of fixed steps h (and of tolerances for dopri5). The reference solution is
+// RK4 at a much smaller step h_ref; Richardson extrapolation bounds its own error by
+// |x(h_ref) - x(2 h_ref)| / (2^p - 1) (p = 4 where the motion is smooth, p = 1 with contact), and
+// only errors at least 100 times that bound are plotted or fitted. The observed order of a
+// fixed-step method is the least-squares slope of log(max error) against log(h) over its four
+// smallest resolved steps, where the error is asymptotic.
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "drape/core/scenes.hpp"
+#include "drape/core/simulation.hpp"
+#include "suites.hpp"
+
+namespace drape::bench {
+namespace {
+
+struct ReferenceScene {
+  std::string name;
+  std::string description;
+  double horizon = 0.2;  // s
+  int frames = 20;       // advance() calls over the horizon: strain is sampled once per frame
+  bool smooth = true;    // no contact: RK4 keeps its order
+  std::function<ClothId(Simulation&)> build;
+};
+
+std::vector<ReferenceScene> reference_scenes() {
+  std::vector<ReferenceScene> scenes;
+  scenes.push_back({"swing", "32 x 32 cloth, k = 1e3 N/m, m = 1e-3 kg, damping ratio 0.01, swinging from two pins", 0.2,
+                    20, true, [](Simulation& sim) {
+                      const ClothId id = sim.add_cloth(scenes::swinging_cloth(32, 1e3, 1e-3, 0.01));
+                      scenes::perturb(sim, id, 1e-3);
+                      return id;
+                    }});
+  scenes.push_back({"gust", "24 x 24 canvas cloth hanging from its top corners, damped, hit by a 4 m/s gust", 0.2, 20,
+                    true, [](Simulation& sim) {
+                      ClothSpec spec = scenes::hanging_cloth(24);
+                      spec.forces.damping = 2e-3;
+                      spec.forces.wind = Wind{WindModel::viscous, Vec3(0.0, 0.0, 4.0), 2e-3};
+                      return sim.add_cloth(spec);
+                    }});
+  scenes.push_back({"drape", "24 x 24 silk-like cloth falling onto a sphere (contact from t = 0.05 s)", 0.2, 20, false,
+                    [](Simulation& sim) {
+                      ClothSpec spec = scenes::swinging_cloth(24, 1e3, 1e-3, 0.02);
+                      spec.pins = PinPreset::none;
+                      spec.origin = Vec3(-0.5, 0.32, 0.5);
+                      const ClothId id = sim.add_cloth(spec);
+                      Obstacle sphere;
+                      sphere.radius = 0.3;
+                      sim.add_obstacle(sphere);
+                      return id;
+                    }});
+  return scenes;
+}
+
+struct Run {
+  Field3 x;  // final positions (n x 3), m
+  Energy energy;
+  double max_strain = 0.0;  // largest over the frames
+  double wall = 0.0;        // s
+  std::uint64_t steps = 0, evaluations = 0;
+  bool diverged = false;
+};
+
+Run integrate(const ReferenceScene& scene, const Stepping& stepping) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  const ClothId id = scene.build(sim);
+  sim.set_stepping(stepping);
+  Run run;
+  const double frame = scene.horizon / scene.frames;
+  const auto start = std::chrono::steady_clock::now();
+  for (int f = 0; f < scene.frames && !run.diverged; ++f) {
+    run.diverged = !sim.advance(frame).diverged.empty();
+    run.max_strain = std::max(run.max_strain, sim.max_strain(id));
+  }
+  run.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.x = sim.positions(id);
+  run.energy = sim.energy(id);
+  run.steps = sim.counters().steps;
+  run.evaluations = sim.counters().force_evaluations;
+  return run;
+}
+
+// Per-particle distance |x_i - y_i| (m): its max and root mean square.
+std::pair<double, double> distance_stats(const Field3& x, const Field3& y) {
+  const Eigen::ArrayXd d = (x - y).matrix().rowwise().norm().array();
+  return {d.maxCoeff(), std::sqrt(d.square().mean())};
+}
+
+// Least-squares slope of log y against log x.
+double log_slope(const std::vector<double>& x, const std::vector<double>& y) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(x.size());
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double lx = std::log(x[k]), ly = std::log(y[k]);
+    sx += lx, sy += ly, sxx += lx * lx, sxy += lx * ly;
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+struct Point {
+  Method method;
+  double setting;  // h (s) for fixed steps, tolerance (m) for dopri5
+  Run run;
+  double max_error = 0, rms_error = 0, energy_error = 0;
+  bool resolved = false;  // error >= 100 x the reference's own error bound
+};
+
+}  // namespace
+
+SuiteResult precision_suite(const BenchOptions& o) {
+  SuiteResult result;
+  Table runs{"precision",
+             "precision: every run (error against the RK4 reference at the horizon)",
+             {{"scene"},
+              {"method"},
+              {"dt_s", 3},
+              {"tolerance_m", 3},
+              {"steps"},
+              {"force_evaluations"},
+              {"wall_s", 3},
+              {"max_error_m", 3},
+              {"rms_error_m", 3},
+              {"energy_error_J", 3},
+              {"max_strain", 3},
+              {"status"}}};
+  Table orders{"precision_orders",
+               "precision: observed order of the fixed-step methods (slope over the four smallest resolved steps)",
+               {{"scene"}, {"method"}, {"observed_order", 3}, {"theory"}, {"dt_from_s", 3}, {"dt_to_s", 3}}};
+  Table targets{"precision_targets",
+                "precision: cheapest run reaching each target max error (wall s per method; - : not reached)",
+                {{"scene"}, {"target_m", 2}, {"cheapest"}, {"setting", 3}}};
+  for (Method m : all_methods()) targets.columns.push_back({std::string(method_name(m)) + "_s", 3});
+
+  // Steps per 0.01 s frame: h = 0.01 / n. The sweeps start where a method first takes a stable
+  // step on these scenes and end where the error reaches the reference's resolution.
+  const int top = o.quick ? 4 : 16;  // the quick sweep stops 4 times earlier
+  const std::map<Method, std::vector<int>> steps_per_frame = [&] {
+    auto doubling = [](int from, int to) {
+      std::vector<int> n;
+      for (int k = from; k <= to; k *= 2) n.push_back(k);
+      return n;
+    };
+    return std::map<Method, std::vector<int>>{{Method::explicit_euler, doubling(64, 1024 * top)},
+                                              {Method::symplectic_euler, doubling(32, 512 * top)},
+                                              {Method::velocity_verlet, doubling(32, 512 * top)},
+                                              {Method::rk4, doubling(16, 128 * top)}};
+  }();
+  const std::vector<double> tolerances =
+      o.quick ? std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
+              : std::vector<double>{1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
+  const int reference_steps = o.quick ? 2048 : 8192;  // per frame
+  const std::vector<double> target_errors{1e-2, 1e-4, 1e-6, 1e-8};
+
+  nlohmann::json figures = nlohmann::json::object();
+  for (const ReferenceScene& scene : reference_scenes()) {
+    const double frame = scene.horizon / scene.frames;
+    progress(o, "precision %s: reference, RK4 at %d and %d steps per frame", scene.name.c_str(), reference_steps,
+             reference_steps / 2);
+    const Run reference = integrate(scene, fixed_step(Method::rk4, frame / reference_steps));
+    const Run half = integrate(scene, fixed_step(Method::rk4, 2 * frame / reference_steps));
+    const double p = scene.smooth ? 4.0 : 1.0;
+    const double reference_error = distance_stats(reference.x, half.x).first / (std::pow(2.0, p) - 1.0);
+
+    std::vector<Point> points;
+    for (const auto& [method, ns] : steps_per_frame)
+      for (int n : ns) points.push_back({method, frame / n, {}});
+    for (double tol : tolerances) points.push_back({Method::dopri5, tol, {}});
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      Point& pt = points[k];
+      progress(o, "precision %s: %s %s %.3g (%zu/%zu)", scene.name.c_str(), std::string(method_name(pt.method)).c_str(),
+               pt.method == Method::dopri5 ? "tolerance" : "dt", pt.setting, k + 1, points.size());
+      Stepping s = fixed_step(pt.method, pt.setting);
+      if (pt.method == Method::dopri5) s.dt = frame, s.tolerance = pt.setting;  // the step is the error control's
+      pt.run = integrate(scene, s);
+      std::tie(pt.max_error, pt.rms_error) = distance_stats(pt.run.x, reference.x);
+      pt.energy_error = std::abs(pt.run.energy.total() - reference.energy.total());
+      pt.resolved = !pt.run.diverged && std::isfinite(pt.max_error) && pt.max_error >= 100 * reference_error;
+    }
+
+    Plot plot{"precision_" + scene.name, "work-precision: " + scene.description, "wall time (s)",
+              "max position error at t = " + format_number(scene.horizon, 3) + " s (m)"};
+    nlohmann::json scene_figures{{"reference_error_m", reference_error}, {"orders", nlohmann::json::object()}};
+    double smallest_plotted = INFINITY;
+    for (Method method : all_methods()) {
+      Series series{std::string(method_name(method))};
+      std::vector<double> hs, errors;  // resolved fixed steps, coarse to fine
+      for (const Point& pt : points) {
+        if (pt.method != method) continue;
+        const bool dopri = method == Method::dopri5;
+        runs.add({scene.name, std::string(method_name(method)), dopri ? NAN : pt.setting, dopri ? pt.setting : NAN,
+                  static_cast<long>(pt.run.steps), static_cast<long>(pt.run.evaluations), pt.run.wall, pt.max_error,
+                  pt.rms_error, pt.energy_error, pt.run.max_strain,
+                  std::string(pt.run.diverged ? "diverged"
+                              : !pt.resolved  ? "below reference resolution"
+                                              : "ok")});
+        if (!pt.resolved) continue;
+        series.x.push_back(pt.run.wall);
+        series.y.push_back(pt.max_error);
+        smallest_plotted = std::min(smallest_plotted, pt.max_error);
+        if (!dopri) hs.push_back(pt.setting), errors.push_back(pt.max_error);
+      }
+      plot.series.push_back(std::move(series));
+      if (method == Method::dopri5 || hs.size() < 3) continue;
+      const std::size_t from = hs.size() > 4 ? hs.size() - 4 : 0;
+      const std::vector<double> h_tail(hs.begin() + static_cast<long>(from), hs.end());
+      const std::vector<double> e_tail(errors.begin() + static_cast<long>(from), errors.end());
+      const double order = log_slope(h_tail, e_tail);
+      orders.add({scene.name, std::string(method_name(method)), order, static_cast<long>(method_order(method)),
+                  h_tail.front(), h_tail.back()});
+      scene_figures["orders"][std::string(method_name(method))] = order;
+    }
+    scene_figures["smallest_plotted_error_m"] = smallest_plotted;
+    result.plots.push_back(std::move(plot));
+
+    // The cheapest measured run meeting each target.
+    for (double target : target_errors) {
+      std::vector<Cell> row{scene.name, target, std::string("-"), NAN};
+      double best = INFINITY;
+      for (Method method : all_methods()) {
+        double cheapest = INFINITY, setting = NAN;
+        for (const Point& pt : points)
+          if (pt.method == method && pt.resolved && pt.max_error <= target && pt.run.wall < cheapest)
+            cheapest = pt.run.wall, setting = pt.setting;
+        row.push_back(std::isfinite(cheapest) ? cheapest : NAN);  // NAN: not reached, shown as "-"
+        if (cheapest < best) best = cheapest, row[2] = std::string(method_name(method)), row[3] = setting;
+      }
+      targets.add(std::move(row));
+    }
+
+    result.check(scene.name + ": reference error far below the smallest plotted error",
+                 reference_error <= 0.01 * smallest_plotted,
+                 format_number(reference_error, 3) + " m against " + format_number(smallest_plotted, 3) + " m");
+    figures[scene.name] = std::move(scene_figures);
+  }
+  const nlohmann::json& swing = figures["swing"]["orders"];
+  const double rk4_order = swing.value("rk4", NAN);
+  result.check("swing: RK4 observed order within 4 +- 0.2", std::abs(rk4_order - 4.0) <= 0.2,
+               format_number(rk4_order, 4));
+  result.tables = {std::move(runs), std::move(orders), std::move(targets)};
+  result.figures = std::move(figures);
+  return result;
+}
+
+}  // namespace drape::bench

@@ -1,0 +1,440 @@
+// The stability suite.
+//
+// 1. Bisection: for every method, spring stiffness k and particle mass m, the largest step h at
+//    which an undamped, free 16 x 16 cloth (every spring type k, no gravity) keeps its energy
+//    bounded, by the two criteria of stays_stable() below (energy growth of its highest mode,
+//    and energy, strain and finiteness from a random start).
+//    The result is compared with the core's estimate (which must never be above it and, the
+//    suite checks, within 15 % of it) and with theory: omega_max h = 2 sqrt(2) for RK4 and 2 for
+//    symplectic Euler and velocity Verlet, with omega_max the finite cloth's exact highest
+//    frequency. Explicit Euler is unstable for undamped springs at every h: it is run at 1 % of
+//    RK4's estimate and must be found unstable.
+// 2. Random stress: many random scenes (sizes, materials, masses, pins, wind, obstacles, moving
+//    obstacles, grabs, and large parameter jumps in mid-run) in auto-substep mode, with every
+//    method but explicit Euler (unstable for undamped springs: no step makes it safe). The core
+//    must detect no divergence (the auto step keeps every method stable), and an independent
+//    check after every frame (non-finite values, speed, strain) must find none the core missed.
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "drape/core/scenes.hpp"
+#include "drape/core/simulation.hpp"
+#include "drape/core/stability.hpp"
+#include "suites.hpp"
+
+namespace drape::bench {
+namespace {
+
+constexpr int kBisectionCloth = 16;  // particles per side
+
+ClothSpec free_cloth(double k, double mass) {
+  ClothSpec spec = scenes::swinging_cloth(kBisectionCloth, k, mass, 0.0);
+  spec.pins = PinPreset::none;
+  spec.forces.gravity = Vec3::Zero();
+  return spec;
+}
+
+double oscillation_energy(const Simulation& sim, ClothId id) {
+  const Energy e = sim.energy(id);
+  return e.kinetic + e.elastic;
+}
+
+// An undamped free cloth displaced from rest by `displacement` (n x 3, m), at rest, stepped with
+// fixed steps h; only this suite's criteria decide (the core's own limits are lifted).
+ClothId add_displaced_cloth(Simulation& sim, const ClothSpec& spec, const Field3& displacement, Method method,
+                            double h) {
+  sim.set_sleep(SleepSettings{false});
+  HealthLimits lenient;
+  lenient.max_speed = 1e30;
+  lenient.max_strain = 1e30;
+  lenient.energy_growth = 1e30;
+  sim.set_health_limits(lenient);
+  const ClothId id = sim.add_cloth(spec);
+  sim.set_state(id, sim.positions(id) + displacement, Field3::Zero(displacement.rows(), 3));
+  Stepping stepping;
+  stepping.method = method;
+  stepping.dt = h;
+  stepping.auto_dt = false;
+  stepping.tolerance = 1e-1;  // dopri5: the loosest, so that the step stays at its cap h
+  sim.set_stepping(stepping);
+  return id;
+}
+
+// Whether `steps` steps of size h are stable, by two strict criteria:
+//  - linear: started from the highest normal mode at an amplitude small enough to stay linear,
+//    the energy's peak over the last tenth of the run (sampled every step) is at most 5 % above
+//    its peak over the first tenth (a mode with amplification rho grows by rho^(1.6 steps); a
+//    stable one oscillates or decays), and never exceeds 1000 times its start (a fast growth
+//    saturates at a large amplitude within the first tenth). This sees even the slow growth
+//    just beyond a limit;
+//  - nonlinear: started from a random displacement of 1 % of the spacing (every mode), the
+//    energy never exceeds 1000 times its start, no spring stretches by more than 100 % and
+//    nothing becomes non-finite (a blown-up cloth can stay inside any position bound, and
+//    can saturate at a large energy instead of growing on).
+bool stays_stable(const ClothSpec& spec, const NormalMode& top, Method method, double h, int steps) {
+  {
+    Simulation sim;
+    const ClothId id = add_displaced_cloth(sim, spec, 1e-5 * top.shape, method, h);
+    const double start = oscillation_energy(sim, id);
+    double early = 0.0, late = 0.0;
+    for (int step = 0; step < steps; ++step) {  // every step: the mode's energy oscillates within a few
+      sim.advance(h);
+      const double e = oscillation_energy(sim, id);
+      // A fast instability saturates (nonlinearly) within the first tenth: caught against the start.
+      if (!std::isfinite(e) || e > 1e3 * start) return false;
+      if (step < steps / 10) early = std::max(early, e);
+      if (step >= steps - steps / 10) late = std::max(late, e);
+    }
+    if (late > 1.05 * early) return false;
+  }
+  const int checks = 50;
+  std::mt19937_64 rng(7);  // the same displacement for every run
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Field3 noise(top.shape.rows(), 3);
+  const double spacing = spec.width / (spec.nx - 1);
+  for (Eigen::Index k = 0; k < noise.size(); ++k) noise.data()[k] = 0.01 * spacing * unit(rng);
+  Simulation sim;
+  const ClothId id = add_displaced_cloth(sim, spec, noise, method, h);
+  const double start = oscillation_energy(sim, id);
+  for (int c = 0; c < checks; ++c) {
+    sim.advance(h * steps / checks);
+    const double e = oscillation_energy(sim, id);
+    if (!std::isfinite(e) || e > 1e3 * start || sim.max_strain(id) > 1.0) return false;
+  }
+  return true;
+}
+
+struct Bisection {
+  double stable = 0.0;    // s, largest step found stable
+  double unstable = 0.0;  // s, smallest step found unstable
+};
+
+// Brackets the limit from the estimate, then halves the bracket in log space to 0.5 %.
+Bisection bisect(const ClothSpec& spec, const NormalMode& top, Method method, double estimate, int steps) {
+  auto stable = [&](double h) { return stays_stable(spec, top, method, h, steps); };
+  Bisection b{0.5 * estimate, 2.0 * estimate};
+  while (!stable(b.stable) && b.stable > 1e-6 * estimate) b.unstable = b.stable, b.stable *= 0.5;
+  while (stable(b.unstable) && b.unstable < 1e6 * estimate) b.stable = b.unstable, b.unstable *= 2;
+  while (b.unstable / b.stable > 1.005) {
+    const double mid = std::sqrt(b.stable * b.unstable);
+    (stable(mid) ? b.stable : b.unstable) = mid;
+  }
+  return b;
+}
+
+double theory_constant(Method method) {
+  return method == Method::rk4 ? 2.0 * std::sqrt(2.0) : 2.0;  // omega_max h at the limit
+}
+
+double log_uniform(std::mt19937_64& rng, double lo, double hi) {
+  return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
+}
+
+// One random scene of the stress run, built from `rng`, physically valid: the static stretch of
+// a cloth under its weight, and under the wind's push, stays near 25 % (a softer or heavier
+// cloth stretches past the strain limit of a healthy cloth without any numerical fault), and no
+// obstacle starts inside a cloth (the projection would then fling particles out through
+// springs stretched by the whole overlap in one step).
+void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  auto pick = [&](int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng); };
+  constexpr double g = 9.8;  // m/s^2
+  const int cloths = 1 + pick(2);
+  for (int c = 0; c < cloths; ++c) {
+    ClothSpec spec;
+    spec.nx = 3 + pick(14);
+    spec.ny = 3 + pick(14);
+    spec.width = uniform(0.3, 2.0);
+    spec.height = uniform(0.3, 2.0);
+    spec.origin = Vec3(uniform(-1, 0) + 2.5 * c, uniform(0, 1.5), uniform(-0.5, 0.5));
+    spec.u_axis = Vec3(1, 0, uniform(-0.5, 0.5)).normalized();
+    spec.v_axis = pick(2) ? Vec3(0, 1, 0) : Vec3(0, 0, -1);
+    spec.particle_mass = log_uniform(rng, 1e-4, 1e-1);
+    const double spacing = std::min(spec.width / (spec.nx - 1), spec.height / (spec.ny - 1));  // m
+    // The top row holds up the others: ny m g <= 0.25 k spacing.
+    const double k_least = 4.0 * spec.ny * spec.particle_mass * g / spacing;
+    spec.material.structural.stiffness = log_uniform(rng, std::max(1e1, k_least), std::max(1e5, 2.0 * k_least));
+    spec.material.shear.stiffness = log_uniform(rng, 1e1, 1e5);
+    spec.material.flex.stiffness = log_uniform(rng, 1e1, 1e5);
+    for (SpringCoefficients* s : {&spec.material.structural, &spec.material.shear, &spec.material.flex}) {
+      // damping ratio from 0 to 0.5 of critical, sometimes exactly 0
+      s->damping = pick(4) == 0 ? 0.0 : uniform(0.0, 0.5) * 2.0 * std::sqrt(s->stiffness * spec.particle_mass);
+    }
+    spec.forces.damping = pick(2) ? 0.0 : uniform(0.0, 0.02);
+    if (const int wind = pick(3); wind > 0) {
+      const Vec3 u(uniform(-20, 20), uniform(-5, 5), uniform(-20, 20));  // m/s
+      // The push per particle, c |u| (viscous) or c spacing^2 |u| (aerodynamic), is held like
+      // the weight: ny times it at most 0.25 k spacing.
+      const double push_most = 0.25 * spec.material.structural.stiffness * spacing / spec.ny;  // N
+      const double c_most = push_most / (u.norm() * (wind == 1 ? 1.0 : spacing * spacing));
+      spec.forces.wind = Wind{wind == 1 ? WindModel::viscous : WindModel::aerodynamic, u,
+                              std::min(c_most, log_uniform(rng, 1e-4, 1e-1))};
+    }
+    spec.pins = static_cast<PinPreset>(pick(4));
+    sim.add_cloth(spec);
+  }
+  Aabb cloths_box;
+  for (ClothId id : sim.cloth_ids()) {
+    const Aabb b = sim.cloth_bounds(id);
+    cloths_box.lo = cloths_box.lo.cwiseMin(b.lo - Vec3::Constant(0.05));
+    cloths_box.hi = cloths_box.hi.cwiseMax(b.hi + Vec3::Constant(0.05));
+  }
+  for (int k = pick(4); k > 0; --k) {
+    Obstacle o;
+    o.shape = static_cast<ObstacleShape>(pick(3));
+    o.velocity = pick(3) == 0 ? Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)) : Vec3::Zero();
+    o.radius = uniform(0.1, 0.6);
+    o.half_extents = Vec3(uniform(0.05, 0.5), uniform(0.05, 0.5), uniform(0.05, 0.5));
+    o.rotation = Eigen::AngleAxisd(uniform(0, 3.14), Vec3(uniform(-1, 1), 1, uniform(-1, 1)).normalized()).matrix();
+    o.normal = Vec3(uniform(-0.3, 0.3), 1, uniform(-0.3, 0.3)).normalized();
+    o.contact.static_friction = uniform(0, 1);
+    o.contact.kinetic_friction = uniform(0, o.contact.static_friction);
+    o.contact.restitution = uniform(0, 1);
+    o.contact.relaxation = uniform(0, 1);
+    // A plane goes below every cloth (its bounds are unbounded); a sphere or box anywhere
+    // around the cloths that misses them.
+    bool placed = false;
+    for (int attempt = 0; attempt < 50 && !placed; ++attempt) {
+      if (o.shape == ObstacleShape::plane) {
+        const Vec3 lowest = cloths_box.lo;  // the plane through it, tilted by at most 0.3 rad
+        const double drop = uniform(0.0, 1.0) + o.normal.head<2>().norm() * 3.0;
+        o.center = Vec3(0.0, lowest.y() - drop, 0.0);
+        placed = true;
+      } else {
+        o.center = Vec3(uniform(-1.5, 4), uniform(-1.5, 2.5), uniform(-1.5, 1.5));
+        placed = !bounds(o).overlaps(cloths_box);
+      }
+    }
+    if (placed) sim.add_obstacle(o);
+  }
+  Stepping stepping;
+  const Method methods[] = {Method::symplectic_euler, Method::velocity_verlet, Method::rk4, Method::dopri5};
+  stepping.method = methods[pick(4)];
+  stepping.tolerance = log_uniform(rng, 1e-8, 1e-3);
+  sim.set_stepping(stepping);
+  sim.set_sleep(SleepSettings{pick(2) == 0});
+}
+
+// A large change in mid-run: stiffness 10x softer to 100x stiffer, particles 100x lighter to
+// 10x heavier (the stiff and light directions raise the highest frequency tenfold), a grab
+// towards a point up to 0.5 m away, or an obstacle dragged by 5 cm.
+void jump(std::mt19937_64& rng, Simulation& sim) {
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  const ClothId id = sim.cloth_ids().front();
+  switch (std::uniform_int_distribution<int>(0, 3)(rng)) {
+    case 0: {
+      Material m = sim.spec(id).material;
+      const double factor = log_uniform(rng, 1e-1, 1e2);
+      for (SpringCoefficients* s : {&m.structural, &m.shear, &m.flex})
+        s->stiffness = std::min(1e7, s->stiffness * factor);
+      sim.set_material(id, m);
+      break;
+    }
+    case 1:
+      sim.set_particle_mass(id, std::clamp(sim.spec(id).particle_mass * log_uniform(rng, 1e-2, 1e1), 1e-6, 1.0));
+      break;
+    case 2: {
+      const int particle = std::uniform_int_distribution<int>(0, sim.model(id).particle_count() - 1)(rng);
+      const bool pinned = std::any_of(sim.pins(id).begin(), sim.pins(id).end(),
+                                      [&](const Pin& p) { return p.particle == particle && !p.grabbed; });
+      const Vec3 offset = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)).normalized() * uniform(0, 0.5);
+      if (!pinned) sim.grab(id, particle, Vec3(sim.positions(id).row(particle).transpose()) + offset);
+      break;
+    }
+    default:
+      if (!sim.obstacle_ids().empty()) {
+        const ObstacleId obstacle = sim.obstacle_ids().front();
+        Obstacle o = sim.obstacle(obstacle);
+        o.center += Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)).normalized() * 0.05;
+        sim.update_obstacle(obstacle, o);
+      }
+      break;
+  }
+}
+
+// What an independent look at the state finds wrong, or "" (thresholds of HealthLimits' defaults).
+std::string blown_up(const Simulation& sim, ClothId id) {
+  const Field3& x = sim.positions(id);
+  const Field3& v = sim.velocities(id);
+  if (!x.allFinite() || !v.allFinite()) return "non-finite state";
+  if ((v * v).rowwise().sum().maxCoeff() > 1e6) return "speed above 1e3 m/s";
+  if (sim.max_strain(id) > 10.0) return "strain above 10";
+  return "";
+}
+
+}  // namespace
+
+SuiteResult stability_suite(const BenchOptions& o) {
+  SuiteResult result;
+  const std::vector<double> stiffnesses =
+      o.quick ? std::vector<double>{1e1, 1e3, 1e6} : std::vector<double>{1e1, 1e2, 1e3, 1e4, 1e5, 1e6};
+  const std::vector<double> masses =
+      o.quick ? std::vector<double>{1e-4, 1e-1} : std::vector<double>{1e-4, 1e-3, 1e-2, 1e-1};
+  const int steps = o.quick ? 1000 : 2000;
+  const std::vector<Method> methods{Method::symplectic_euler, Method::velocity_verlet, Method::rk4, Method::dopri5};
+
+  Table limits{
+      "stability",
+      "stability: largest stable step of an undamped free 16 x 16 cloth (bisected to 0.5 %) against the estimate",
+      {{"method"},
+       {"k_N_m", 3},
+       {"mass_kg", 3},
+       {"estimate_s", 4},
+       {"bisected_s", 4},
+       {"estimate_over_bisected", 4},
+       {"omega_exact_h", 4},
+       {"theory_omega_h", 4}}};
+  // The highest mode: its shape is the same for every k and m of this geometry (every spring
+  // type k), and its frequency scales as sqrt(k / m).
+  const NormalMode unit_mode = highest_mode(free_cloth(1.0, 1.0));
+  double worst_ratio_high = 0.0, worst_ratio_low = INFINITY;
+  bool explicit_euler_always_unstable = true;
+  const double plot_mass = masses[masses.size() / 2];
+  Plot plot{"stability",
+            "largest stable step, m = " + format_number(plot_mass, 2) + " kg (dashed: the core's estimate)",
+            "spring stiffness k (N/m)", "largest stable step (s)"};
+  std::map<Method, std::pair<Series, Series>> curves;
+  for (Method method : methods) {
+    curves[method] = {Series{std::string(method_name(method)) + " bisected"},
+                      Series{std::string(method_name(method)) + " estimate", true, true}};
+    curves[method].first.colour = curves[method].second.colour = static_cast<int>(method);
+  }
+  int cell = 0;
+  for (double k : stiffnesses)
+    for (double m : masses) {
+      ++cell;
+      const ClothSpec spec = free_cloth(k, m);
+      const ClothModel model = make_cloth_model(spec);
+      const double omega_exact = unit_mode.omega * std::sqrt(k / m);
+      const NormalMode top{omega_exact, unit_mode.shape};
+      for (Method method : methods) {
+        progress(o, "stability: k = %g N/m, m = %g kg, %s (cell %d/%zu)", k, m,
+                 std::string(method_name(method)).c_str(), cell, stiffnesses.size() * masses.size());
+        const double estimate = estimate_stability(model, method).stable_dt;
+        const Bisection b = bisect(spec, top, method, estimate, steps);
+        const double ratio = estimate / b.stable;
+        worst_ratio_high = std::max(worst_ratio_high, estimate / b.unstable);  // > 1: estimate above the limit
+        worst_ratio_low = std::min(worst_ratio_low, ratio);
+        limits.add({std::string(method_name(method)), k, m, estimate, b.stable, ratio, omega_exact * b.stable,
+                    method == Method::dopri5 ? NAN : theory_constant(method)});
+        if (m == plot_mass) {
+          curves[method].first.x.push_back(k), curves[method].first.y.push_back(b.stable);
+          curves[method].second.x.push_back(k), curves[method].second.y.push_back(estimate);
+        }
+      }
+      const double tiny = 0.01 * estimate_stability(model, Method::rk4).stable_dt;
+      explicit_euler_always_unstable =
+          explicit_euler_always_unstable && !stays_stable(spec, top, Method::explicit_euler, tiny, steps);
+    }
+  for (auto& [method, pair] : curves) {
+    plot.series.push_back(std::move(pair.first));
+    plot.series.push_back(std::move(pair.second));
+  }
+  result.plots.push_back(std::move(plot));
+  result.check("the estimate is never above the bisected limit", worst_ratio_high <= 1.0,
+               "largest estimate / smallest unstable step " + format_number(worst_ratio_high, 4));
+  result.check("the estimate is within 15 % of the bisected limit", worst_ratio_low >= 0.85,
+               "smallest estimate / largest stable step " + format_number(worst_ratio_low, 4));
+  result.check("explicit Euler is unstable for undamped springs even at 1 % of RK4's estimate",
+               explicit_euler_always_unstable,
+               explicit_euler_always_unstable ? "unstable in every cell" : "stable somewhere");
+
+  // The random stress run: each scene in auto-substep mode, and (every tenth) the same scene
+  // again as a control, awake and stepped with RK4 at 10 times its stable-step estimate, which
+  // must diverge and be caught: zero detections in auto mode mean something only if the
+  // detector works.
+  const int scenes = o.quick ? 200 : 2000;
+  const int frames = 20;
+  const double frame = 1.0 / 60.0;
+  struct Tally {
+    long scenes = 0, frames = 0, steps = 0, detected = 0, recovered = 0, undetected = 0, scenes_detected = 0;
+    std::string first_detected, first_undetected;
+  } auto_mode, control;
+  auto run_scene = [&](int s, bool forced, Tally& t) {
+    std::mt19937_64 rng(1000003ull * static_cast<unsigned long long>(s) + 17);
+    Simulation sim;
+    build_stress_scene(rng, sim);
+    const int jump_frame = std::uniform_int_distribution<int>(3, frames - 3)(rng);
+    if (forced) {
+      Stepping stepping = sim.stepping();
+      stepping.method = Method::rk4;
+      sim.set_stepping(stepping);
+      double least = INFINITY;
+      for (ClothId id : sim.cloth_ids()) least = std::min(least, sim.stability(id).stable_dt);
+      stepping.auto_dt = false;
+      stepping.dt = 10.0 * least;
+      sim.set_stepping(stepping);
+      sim.set_sleep(SleepSettings{false});
+    }
+    ++t.scenes;
+    bool any = false;
+    for (int f = 0; f < frames; ++f) {
+      if (f == jump_frame && !forced) jump(rng, sim);
+      const FrameReport report = sim.advance(frame);
+      ++t.frames;
+      t.steps += report.substeps;
+      for (ClothId id : sim.cloth_ids()) {
+        const std::string where = "scene " + std::to_string(s) + ", frame " + std::to_string(f) + ": ";
+        if (std::find(report.diverged.begin(), report.diverged.end(), id) != report.diverged.end()) {
+          ++t.detected;
+          any = true;
+          if (t.first_detected.empty()) t.first_detected = where + sim.health(id).reason;
+          sim.restore_last_good(id);
+          if (blown_up(sim, id).empty()) ++t.recovered;
+        } else if (const std::string why = blown_up(sim, id); !why.empty()) {
+          ++t.undetected;
+          if (t.first_undetected.empty()) t.first_undetected = where + why;
+        }
+      }
+    }
+    t.scenes_detected += any ? 1 : 0;
+  };
+  for (int s = 0; s < scenes; ++s) {
+    if (s % 50 == 0) progress(o, "stability: random scenes %d..%d of %d", s + 1, std::min(scenes, s + 50), scenes);
+    run_scene(s, false, auto_mode);
+    if (s % 10 == 0) run_scene(s, true, control);
+  }
+  Table stress{"stability_stress",
+               "stability: random scenes, 20 frames each (auto: auto-substep mode, one large change in mid-run; "
+               "control: RK4 at 10x the stable-step estimate)",
+               {{"mode"},
+                {"scenes"},
+                {"frames"},
+                {"steps"},
+                {"scenes_diverged"},
+                {"divergences_detected"},
+                {"recovered"},
+                {"undetected"},
+                {"first"}}};
+  for (const auto& [mode, t] : {std::pair<std::string, const Tally&>{"auto", auto_mode}, {"control", control}})
+    stress.add({mode, t.scenes, t.frames, t.steps, t.scenes_detected, t.detected, t.recovered, t.undetected,
+                !t.first_undetected.empty() ? t.first_undetected
+                                            : (t.first_detected.empty() ? std::string("-") : t.first_detected)});
+  result.check("random stress: no divergence in auto-substep mode", auto_mode.detected == 0,
+               std::to_string(auto_mode.detected) + " detected" +
+                   (auto_mode.first_detected.empty() ? "" : " (first: " + auto_mode.first_detected + ")"));
+  result.check("random stress: every control scene's divergence detected and recovered",
+               control.scenes_detected == control.scenes && control.recovered == control.detected,
+               std::to_string(control.scenes_detected) + " of " + std::to_string(control.scenes) + " scenes caught, " +
+                   std::to_string(control.recovered) + " of " + std::to_string(control.detected) + " recovered");
+  result.check("random stress: no undetected divergence", auto_mode.undetected + control.undetected == 0,
+               std::to_string(auto_mode.undetected + control.undetected) +
+                   (auto_mode.first_undetected.empty() ? "" : " (first: " + auto_mode.first_undetected + ")"));
+  result.figures = {{"estimate_over_bisected_min", worst_ratio_low},
+                    {"estimate_over_unstable_max", worst_ratio_high},
+                    {"stress",
+                     {{"scenes", auto_mode.scenes},
+                      {"detected", auto_mode.detected},
+                      {"undetected", auto_mode.undetected + control.undetected},
+                      {"control_scenes", control.scenes},
+                      {"control_caught", control.scenes_detected},
+                      {"control_recovered", control.recovered},
+                      {"control_detected", control.detected}}}};
+  result.tables = {std::move(limits), std::move(stress)};
+  return result;
+}
+
+}  // namespace drape::bench

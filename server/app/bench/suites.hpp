@@ -1,0 +1,28 @@
+#pragma once
+// The suites of `drape bench`. Each measures, fills tables and plots, and checks the figures
+// it promises (orders, bounds, zero divergences); none checks a timing.
+
+#include <string>
+
+#include "report.hpp"
+
+namespace drape::bench {
+
+struct BenchOptions {
+  bool quick = false;    // a reduced sweep that finishes in under a minute (for CI)
+  bool progress = true;  // progress lines on stderr
+};
+
+// Prints a progress line on stderr (when options.progress).
+void progress(const BenchOptions& options, const char* format, ...) __attribute__((format(printf, 2, 3)));
+
+// Run time against error: a work-precision diagram per reference scene.
+SuiteResult precision_suite(const BenchOptions& options);
+// The largest stable step, bisected, against the core's estimate and theory; a randomized
+// stress run in auto-substep mode.
+SuiteResult stability_suite(const BenchOptions& options);
+// ns per particle-step and real-time factor against cloth size, method, threads and load, with
+// the machine's memory bandwidth measured in the same run.
+SuiteResult throughput_suite(const BenchOptions& options);
+
+}  // namespace drape::bench

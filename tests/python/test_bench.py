@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""`drape bench SUITE --quick --json`: the accuracy and stability figures it reports, checked here
+independently of its own checks (never a timing), and the files it writes."""
+import csv
+import json
+import pathlib
+import subprocess
+import tempfile
+import unittest
+import xml.etree.ElementTree as ElementTree
+
+from drape_server import DRAPE
+
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+class Bench(unittest.TestCase):
+    def run_suite(self, suite):
+        with tempfile.TemporaryDirectory() as out:
+            result = subprocess.run([DRAPE, "bench", suite, "--quick", "--json", "--out", out], capture_output=True,
+                                    text=True, timeout=600)
+            report = json.loads(result.stdout)  # stdout holds the JSON object and nothing else
+            files = {pathlib.Path(f).name: pathlib.Path(f).read_text() for f in report["suites"][suite]["files"]}
+        failed = [c for c in report["suites"][suite]["checks"] if not c["passed"]]
+        self.assertEqual(failed, [])
+        self.assertEqual(result.returncode, 0, result.stderr[-2000:])
+        self.assertTrue(report["passed"] and report["quick"])
+        return report["suites"][suite], files
+
+    def check_files(self, suite, files):
+        for name, text in files.items():
+            if name.endswith(".csv"):
+                rows = list(csv.DictReader(text.splitlines()))
+                self.assertEqual(len(rows), len(suite["tables"][name.removesuffix(".csv")]), name)
+            else:
+                svg = ElementTree.fromstring(text)
+                self.assertEqual(svg.tag, SVG + "svg")
+                self.assertGreater(len(svg.findall(f".//{SVG}circle")), 3, name)
+
+    def test_precision(self):
+        suite, files = self.run_suite("precision")
+        self.check_files(suite, files)
+        self.assertIn("precision_swing.svg", files)
+        orders = {(r["scene"], r["method"]): r["observed_order"] for r in suite["tables"]["precision_orders"]}
+        self.assertAlmostEqual(orders[("swing", "rk4")], 4.0, delta=0.2)
+        self.assertAlmostEqual(orders[("gust", "rk4")], 4.0, delta=0.2)
+        self.assertAlmostEqual(orders[("swing", "symplectic_euler")], 1.0, delta=0.15)
+        self.assertAlmostEqual(orders[("swing", "explicit_euler")], 1.0, delta=0.15)
+        runs = suite["tables"]["precision"]
+        for scene, figures in suite["figures"].items():
+            plotted = [r["max_error_m"] for r in runs if r["scene"] == scene and r["status"] == "ok"]
+            self.assertLessEqual(figures["reference_error_m"], 0.01 * min(plotted), scene)
+        # Halving RK4's step on the smooth swing divides its error by about 16.
+        rk4 = [r for r in runs if r["scene"] == "swing" and r["method"] == "rk4" and r["status"] == "ok"]
+        for coarse, fine in zip(rk4[-3:], rk4[-2:]):
+            self.assertAlmostEqual(coarse["max_error_m"] / fine["max_error_m"], 16.0, delta=4.0)
+        # Every target is reached on the smooth scenes, by some method.
+        for row in suite["tables"]["precision_targets"]:
+            if row["scene"] != "drape":
+                self.assertNotEqual(row["cheapest"], "-", row)
+
+    def test_stability(self):
+        suite, files = self.run_suite("stability")
+        self.check_files(suite, files)
+        theory = {"symplectic_euler": 2.0, "velocity_verlet": 2.0, "rk4": 2.0 * 2.0**0.5, "dopri5": 0.997}
+        # Just beyond its limit dopri5 grows by only about 1e-5 per step, which a quick run of
+        # 1000 steps sees from omega h = 1.04 on: its band is one-sided.
+        band = {"symplectic_euler": (0.97, 1.03), "velocity_verlet": (0.97, 1.03), "rk4": (0.97, 1.03), "dopri5": (1.0, 1.06)}
+        for row in suite["tables"]["stability"]:
+            with self.subTest(method=row["method"], k=row["k_N_m"], m=row["mass_kg"]):
+                # bisected to 0.5 %: the estimate may reach the bracket's stable end, never pass it
+                self.assertLessEqual(row["estimate_over_bisected"], 1.005)
+                self.assertGreaterEqual(row["estimate_over_bisected"], 0.85)
+                # the bisected limit is theory's, on the cloth's exact highest frequency
+                lo, hi = band[row["method"]]
+                self.assertGreaterEqual(row["omega_exact_h"], lo * theory[row["method"]])
+                self.assertLessEqual(row["omega_exact_h"], hi * theory[row["method"]])
+        auto, control = suite["tables"]["stability_stress"]
+        self.assertEqual((auto["mode"], auto["divergences_detected"], auto["undetected"]), ("auto", 0, 0))
+        self.assertGreaterEqual(auto["scenes"], 200)
+        self.assertEqual(control["scenes_diverged"], control["scenes"])
+        self.assertEqual(control["recovered"], control["divergences_detected"])
+        self.assertEqual(control["undetected"], 0)
+
+    def test_throughput(self):
+        suite, files = self.run_suite("throughput")
+        self.check_files(suite, files)
+        rows = suite["tables"]["throughput"]
+        self.assertEqual(len(rows), 3 * 2 * 2 * 2)  # quick: 3 sizes, 2 methods, 1 and 2 threads, plain and loaded
+        self.assertTrue(all(r["ns_per_particle_step"] > 0 and r["realtime_factor"] > 0 for r in rows))
+        self.assertEqual({r["n"] for r in rows}, {16, 64, 128})
+        # the same step h for every method and thread count of a scene: half of RK4's estimate
+        for n in (16, 64, 128):
+            for scene in ("plain", "loaded"):
+                self.assertEqual(len({r["h_s"] for r in rows if r["n"] == n and r["scene"] == scene}), 1)
+        self.assertEqual(set(suite["figures"]["growth_exponent"]), {"rk4", "symplectic_euler"})
+        self.assertGreater(suite["figures"]["bandwidth_GB_s"]["1t"], 0.1)
+
+
+if __name__ == "__main__":
+    unittest.main()
