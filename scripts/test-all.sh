@@ -5,8 +5,8 @@
 #     built and run with podman), in the background while the sanitized build compiles (it is
 #     mostly downloads and a compile; no test runs beside it);
 #  2. AddressSanitizer + UndefinedBehaviorSanitizer build: the core, protocol and server tests,
-#     and the Python tests against the sanitized server (the end-to-end rate test runs in the
-#     Release build only: sanitizers slow it by design);
+#     and the Python tests against the sanitized server (the end-to-end rate test and the
+#     drape bench checks run in the Release build only: sanitizers slow them by design);
 #  3. Debug build, the determinism (golden hash) tests.
 # Exits non-zero on the first failure.
 set -euo pipefail
@@ -36,7 +36,7 @@ cat "$container_log"
 
 echo "== AddressSanitizer + UBSan tests =="
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -E 'TwentyClientsKeepTheirRate' -LE 'web|browser|container'
+  ctest --preset asan -E 'TwentyClientsKeepTheirRate' -LE 'web|browser|container|bench'
 
 echo "== debug build: determinism =="
 cmake --preset debug

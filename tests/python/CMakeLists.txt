@@ -5,3 +5,5 @@ foreach(name client replay examples bench)
   add_test(NAME python_${name} COMMAND ${DRAPE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py -v)
   set_tests_properties(python_${name} PROPERTIES LABELS python ENVIRONMENT "DRAPE_BINARY=$<TARGET_FILE:drape>")
 endforeach()
+# drape bench --quick measures for about a minute: in the Release build only (label bench).
+set_tests_properties(python_bench PROPERTIES LABELS "python;bench" TIMEOUT 600)
