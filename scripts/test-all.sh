@@ -4,10 +4,11 @@
 #     examples, replay, the viewer in headless Chromium); then the container test (the image
 #     built and run with podman), in the background while the sanitized build compiles (it is
 #     mostly downloads and a compile; no test runs beside it);
-#  2. AddressSanitizer + UndefinedBehaviorSanitizer build: the core, protocol and server tests,
-#     and the Python tests against the sanitized server (the end-to-end rate test and the
-#     drape bench checks run in the Release build only: sanitizers slow them by design);
-#  3. Debug build, the determinism (golden hash) tests.
+#  2. AddressSanitizer + UndefinedBehaviorSanitizer build (-O2, portable: no -march=native): the
+#     core, protocol and server tests, the golden-hash determinism tests among them (so two
+#     builds with different optimisation and instruction sets must give the same bits), and
+#     the Python tests against the sanitized server (the end-to-end rate test and the drape
+#     bench checks run in the Release build only: sanitizers slow them by design).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -38,7 +39,3 @@ echo "== AddressSanitizer + UBSan tests =="
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --preset asan -E 'TwentyClientsKeepTheirRate' -LE 'web|browser|container|bench'
 
-echo "== debug build: determinism =="
-cmake --preset debug
-cmake --build --preset debug --target drape_core_tests
-ctest --preset debug -R Determinism
