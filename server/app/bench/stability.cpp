@@ -47,11 +47,7 @@ double oscillation_energy(const Simulation& sim, ClothId id) {
 ClothId add_displaced_cloth(Simulation& sim, const ClothSpec& spec, const Field3& displacement, Method method,
                             double h) {
   sim.set_sleep(SleepSettings{false});
-  HealthLimits lenient;
-  lenient.max_speed = 1e30;
-  lenient.max_strain = 1e30;
-  lenient.energy_growth = 1e30;
-  sim.set_health_limits(lenient);
+  sim.set_health_limits(HealthLimits::unlimited());
   const ClothId id = sim.add_cloth(spec);
   sim.set_state(id, sim.positions(id) + displacement, Field3::Zero(displacement.rows(), 3));
   Stepping stepping;

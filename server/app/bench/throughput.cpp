@@ -79,9 +79,7 @@ Cost measure(Method method, int n, int threads, bool loaded, double seconds) {
     sim.add_obstacle(far);
   }
   sim.set_sleep(SleepSettings{false});
-  HealthLimits lenient;  // explicit Euler is unstable at h: keep it stepping between restores
-  lenient.max_speed = lenient.max_strain = lenient.energy_growth = 1e300;
-  sim.set_health_limits(lenient);
+  sim.set_health_limits(HealthLimits::unlimited());  // explicit Euler is unstable at h: keep it stepping
   if (threads > 1) {
     pool = std::make_unique<ThreadPool>(threads);
     sim.set_executor(pool.get(), 0);

@@ -44,6 +44,9 @@ struct HealthLimits {
   double max_strain = 10.0;     // (L - L0) / L0 of any structural spring, checked once per frame
   double energy_growth = 0.05;  // undamped, unforced cloths only: relative growth of total
                                 // energy over one frame that counts as divergence
+  // Limits no motion reaches: only non-finite numbers count (for benchmarks that judge
+  // divergence themselves, or must keep an unstable method stepping).
+  static HealthLimits unlimited() { return {1e300, 1e300, 1e300}; }
 };
 
 struct ClothHealth {
