@@ -96,6 +96,33 @@ class Bench(unittest.TestCase):
         self.assertEqual(set(suite["figures"]["growth_exponent"]), {"rk4", "symplectic_euler"})
         self.assertGreater(suite["figures"]["bandwidth_GB_s"]["1t"], 0.1)
 
+    def test_skip(self):
+        suite, files = self.run_suite("skip")
+        self.check_files(suite, files)
+        rows = {r["scene"]: r for r in suite["tables"]["skip"]}
+        n2 = 64 * 64  # quick: 64 x 64 particles
+        for scene, row in rows.items():
+            with self.subTest(scene=scene):
+                self.assertLess(row["work_skipped"], row["work_not_skipped"])
+                self.assertGreater(row["ms_per_frame_skipped"], 0)
+                if scene == "at rest":  # asleep: not stepped, and no further than 1 mm from awake
+                    self.assertEqual(row["work_skipped"], 0)
+                    self.assertLessEqual(row["max_difference_m"], 1e-3)
+                else:  # the other skips change no bit
+                    self.assertEqual(row["max_difference_m"], 0)
+        for scene in ("no wind, damped springs", "no wind, undamped springs", "8 obstacles far from the cloth",
+                      "no client connected"):
+            self.assertEqual(rows[scene]["work_skipped"], 0, scene)
+        # the integrator updates only free particles: n - 1 of n rows, then half the cloth
+        top_edge = rows["top edge pinned"]
+        self.assertAlmostEqual(top_edge["work_skipped"] / top_edge["work_not_skipped"], 63 / 64, places=9)
+        half = rows["upper half pinned"]
+        self.assertAlmostEqual(half["work_skipped"] / half["work_not_skipped"], 0.5, places=9)
+        # without culling, each of the 8 obstacles is tested against every free particle, each step
+        self.assertGreaterEqual(rows["8 obstacles far from the cloth"]["work_not_skipped"], 8 * (n2 - 2))
+        # both encodings of one frame: 16-byte header plus 12 (f32) and 6 (q16) bytes a particle, at least
+        self.assertGreaterEqual(rows["no client connected"]["work_not_skipped"], 18 * n2)
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -90,6 +90,45 @@ TEST(Skips, PinnedParticlesAreNotIntegrated) {
   }
 }
 
+// Turning a skip off does the skipped work, and changes no bit of the result: for every method,
+// a cloth with undamped shear springs, no wind, its top edge pinned and a far sphere.
+TEST(Skips, EachSkipTurnedOffDoesMoreWorkForTheSameBits) {
+  for (Method method : {Method::rk4, Method::symplectic_euler, Method::velocity_verlet, Method::dopri5}) {
+    const auto run = [method](const Skips& skips, Simulation& sim) {
+      ClothSpec spec = scenes::hanging_cloth(16);
+      spec.pins = PinPreset::top_edge;
+      spec.material.shear.damping = 0.0;
+      const ClothId id = configure(sim, method).add_cloth(spec);
+      scenes::perturb(sim, id, 0.01);  // out of plane, so that every force term is at work
+      Obstacle ball;
+      ball.center = {5.0, 0.0, 0.0};
+      sim.add_obstacle(ball);
+      sim.set_skips(skips);
+      test::run_frames(sim, 5, 1.0 / 60.0);
+      return test::state_hash(sim);
+    };
+    Simulation skipping;
+    const std::uint64_t reference = run(Skips{}, skipping);
+    const WorkCounters& done = skipping.counters();
+    ASSERT_EQ(done.wind_evaluations, 0u);
+    ASSERT_EQ(done.collision_tests, 0u);
+
+    Simulation all_terms;
+    EXPECT_EQ(run(Skips{false, true, true}, all_terms), reference) << method_name(method);
+    EXPECT_EQ(all_terms.counters().wind_evaluations, all_terms.counters().force_evaluations);
+
+    Simulation unculled;
+    EXPECT_EQ(run(Skips{true, false, true}, unculled), reference) << method_name(method);
+    EXPECT_EQ(unculled.counters().obstacles_culled, 0u);
+    EXPECT_EQ(unculled.counters().collision_tests, unculled.counters().steps * (256u - 16u));
+
+    Simulation all_particles;
+    EXPECT_EQ(run(Skips{true, true, false}, all_particles), reference) << method_name(method);
+    EXPECT_EQ(all_particles.counters().integrated_particles, all_particles.counters().steps * 256u);
+    EXPECT_EQ(all_particles.counters().steps, done.steps);  // dopri5's error norm sees only free particles
+  }
+}
+
 // A damped 12 x 12 cloth hanging from its top edge, which falls asleep within 10 s.
 ClothSpec settling_cloth() {
   ClothSpec spec = scenes::hanging_cloth(12);

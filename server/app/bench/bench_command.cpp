@@ -16,6 +16,7 @@ using SuiteFunction = std::function<bench::SuiteResult(const bench::BenchOptions
 
 const std::map<std::string, SuiteFunction>& suites() {
   static const std::map<std::string, SuiteFunction> all{{"precision", bench::precision_suite},
+                                                        {"skip", bench::skip_suite},
                                                         {"stability", bench::stability_suite},
                                                         {"throughput", bench::throughput_suite}};
   return all;

@@ -24,5 +24,8 @@ SuiteResult stability_suite(const BenchOptions& options);
 // ns per particle-step and real-time factor against cloth size, method, threads and load, with
 // the machine's memory bandwidth measured in the same run.
 SuiteResult throughput_suite(const BenchOptions& options);
+// Time per frame with each skip of unneeded work on and off, the work it avoids, and whether
+// the results stay the same.
+SuiteResult skip_suite(const BenchOptions& options);
 
 }  // namespace drape::bench

@@ -96,7 +96,9 @@ class KernelScratch {
 
 // Springs of one family starting in row j, i in [lo, hi): force on the first particle,
 //   f = s d,  d = x_q - x_p,  L = |d|,  s = (k (L - L0) + c (v_q - v_p) . d / L) / L.
-inline void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
+// Undamped springs (kDamped false, c = 0) read no velocities.
+template <bool kDamped>
+void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
                        double* __restrict fx, double* __restrict fy, double* __restrict fz) {
   const double* __restrict xpx = x.row(0, j);
   const double* __restrict xpy = x.row(1, j);
@@ -120,8 +122,12 @@ inline void spring_row(const SpringFamily& fam, const RowSource& x, const RowSou
     const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
     // A zero-length spring has no direction: it exerts no force (never happens in a healthy cloth).
     const double inv_length = length > 0.0 ? 1.0 / length : 0.0;
-    const double closing = (vqx[i] - vpx[i]) * dx + (vqy[i] - vpy[i]) * dy + (vqz[i] - vpz[i]) * dz;
-    const double s = (k * (length - rest) + c * closing * inv_length) * inv_length;
+    double tension = k * (length - rest);  // N
+    if constexpr (kDamped) {
+      const double closing = (vqx[i] - vpx[i]) * dx + (vqy[i] - vpy[i]) * dy + (vqz[i] - vpz[i]) * dz;
+      tension += c * closing * inv_length;
+    }
+    const double s = tension * inv_length;
     fx[i] = s * dx;
     fy[i] = s * dy;
     fz[i] = s * dz;
@@ -131,9 +137,10 @@ inline void spring_row(const SpringFamily& fam, const RowSource& x, const RowSou
 // Aerodynamic wind on the two triangles of each quad (i, j), i in [0, nx-1):
 //   A = (p00, p10, p11), B = (p00, p11, p01),  N = (b - a) x (c - a) = 2 area * n,
 //   F = c_a area ((u - v_tri) . n) n = c_a ((u - v_tri) . N) N / (2 |N|), a third per vertex.
-inline void aero_row(const Wind& wind, const RowSource& x, const RowSource& v, int nx, int j, KernelScratch& s,
-                     int slot) {
-  const double third_coefficient = wind.coefficient / 6.0;  // c_a / (2 * 3 vertices)
+// u = wind velocity (m/s), c_a = coefficient (kg/(m^2 s)).
+inline void aero_row(const Vec3& wind_velocity, double coefficient, const RowSource& x, const RowSource& v, int nx,
+                     int j, KernelScratch& s, int slot) {
+  const double third_coefficient = coefficient / 6.0;  // c_a / (2 * 3 vertices)
   for (int t = 0; t < kAeroTriangles; ++t) {
     double* __restrict fx = s.aero(slot, t, 0);
     double* __restrict fy = s.aero(slot, t, 1);
@@ -155,9 +162,9 @@ inline void aero_row(const Wind& wind, const RowSource& x, const RowSource& v, i
       const double nyv = ez * gx - ex * gz;
       const double nzv = ex * gy - ey * gx;
       const double norm = std::sqrt(nxv * nxv + nyv * nyv + nzv * nzv);
-      const double ux = wind.velocity.x() - (av[0][i] + bv[0][i] + cv[0][i]) / 3.0;
-      const double uy = wind.velocity.y() - (av[1][i] + bv[1][i] + cv[1][i]) / 3.0;
-      const double uz = wind.velocity.z() - (av[2][i] + bv[2][i] + cv[2][i]) / 3.0;
+      const double ux = wind_velocity.x() - (av[0][i] + bv[0][i] + cv[0][i]) / 3.0;
+      const double uy = wind_velocity.y() - (av[1][i] + bv[1][i] + cv[1][i]) / 3.0;
+      const double uz = wind_velocity.z() - (av[2][i] + bv[2][i] + cv[2][i]) / 3.0;
       const double flux = ux * nxv + uy * nyv + uz * nzv;
       const double scale = norm > 0.0 ? third_coefficient * flux / norm : 0.0;
       fx[i] = scale * nxv;
@@ -167,11 +174,20 @@ inline void aero_row(const Wind& wind, const RowSource& x, const RowSource& v, i
   }
 }
 
+// Whether the model has each wind term, and whether the kernel runs its pass: always, when the
+// skip of inactive terms is off (the pass then adds zero forces).
 inline bool has_aero(const ClothModel& m) {
   return m.forces.wind.model == WindModel::aerodynamic && m.forces.wind.coefficient > 0.0;
 }
 inline bool has_viscous_wind(const ClothModel& m) {
   return m.forces.wind.model == WindModel::viscous && m.forces.wind.coefficient > 0.0;
+}
+inline bool runs_aero(const ClothModel& m) { return has_aero(m) || !m.skip_inactive_terms; }
+inline bool runs_viscous_wind(const ClothModel& m) { return has_viscous_wind(m) || !m.skip_inactive_terms; }
+inline bool runs_wind(const ClothModel& m) { return runs_aero(m) || runs_viscous_wind(m); }
+inline double aero_coefficient(const ClothModel& m) { return has_aero(m) ? m.forces.wind.coefficient : 0.0; }
+inline double viscous_coefficient(const ClothModel& m) {
+  return has_viscous_wind(m) ? m.forces.wind.coefficient : 0.0;
 }
 inline int family_lo(const SpringFamily& f) { return std::max(0, -f.di); }
 inline int family_hi(const SpringFamily& f, int nx) { return nx - std::max(0, f.di); }
@@ -183,10 +199,17 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
   for (int f = 0; f < kSpringFamilies; ++f) {
     const SpringFamily& fam = m.springs[f];
     if (j + fam.dj >= m.ny || j + fam.dj < first_needed) continue;
-    spring_row(fam, x, v, j, family_lo(fam), family_hi(fam, m.nx), s.spring(slot, f, 0), s.spring(slot, f, 1),
-               s.spring(slot, f, 2));
+    const int lo = family_lo(fam), hi = family_hi(fam, m.nx);
+    double* const out[3] = {s.spring(slot, f, 0), s.spring(slot, f, 1), s.spring(slot, f, 2)};
+    if (fam.damping > 0.0 || !m.skip_inactive_terms) {
+      spring_row<true>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
+    } else {
+      spring_row<false>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
+    }
   }
-  if (has_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) aero_row(m.forces.wind, x, v, m.nx, j, s, slot);
+  if (runs_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) {
+    aero_row(m.forces.wind.velocity, aero_coefficient(m), x, v, m.nx, j, s, slot);
+  }
 }
 
 // a = F / m + g for row j, F the sum of the six spring families (out of row j: +f, into row j
@@ -198,7 +221,7 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
   const int slot = j % kRingDepth;
   const double inv_mass = 1.0 / m.mass;
   const double cd = m.forces.damping;
-  const double cw = kViscous ? m.forces.wind.coefficient : 0.0;
+  const double cw = kViscous ? viscous_coefficient(m) : 0.0;
   const double* zeros = s.zeros();
   for (int c = 0; c < 3; ++c) {
     const double* out[kSpringFamilies];
@@ -233,8 +256,8 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
 }
 
 inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
-  const bool aero = has_aero(m);
-  const bool viscous = has_viscous_wind(m);
+  const bool aero = runs_aero(m);
+  const bool viscous = runs_viscous_wind(m);
   if (aero) {
     viscous ? finish_row_impl<true, true>(m, v, j, s, out_rows) : finish_row_impl<true, false>(m, v, j, s, out_rows);
   } else {

@@ -75,6 +75,7 @@ struct Simulation::World {
   Stepping stepping;
   HealthLimits limits;
   SleepSettings sleep;
+  Skips skips;
   WorkCounters counters;
   Executor* executor = nullptr;
   int min_parallel_particles = 1024;
@@ -96,14 +97,15 @@ struct Simulation::World {
     return std::max(1, std::min(executor->concurrency(), m.ny / 4));
   }
 
-  // Sizes a cloth's buffers for its lattice, the method and the thread count, keeping its state,
-  // its estimate and its cached accelerations.
+  // Sizes a cloth's buffers for its lattice, the method and the thread count, and applies the
+  // skips, keeping its state, its estimate and its cached accelerations.
   void reallocate(ClothEntry& e) {
     ClothData& d = e.data;
     const int bands = bands_for(d.model);
     e.ws.allocate(d.model.nx, d.model.ny, bands, stepping.method);
     e.bands.assign(bands, BandResult{});
-    e.spans.build(d.model.nx, d.model.ny, d.pins);
+    e.spans.build(d.model.nx, d.model.ny, d.pins, skips.pinned_particles);
+    d.model.skip_inactive_terms = skips.inactive_terms;
   }
 
   // After a change of model, state, pins or method: buffers, a new stable-step estimate, a fresh
@@ -193,7 +195,7 @@ struct Simulation::World {
       for (const auto& [id, o] : obstacles) {
         Obstacle moved = o;
         moved.center += t_end * o.velocity;
-        if (may_touch(moved, box)) {
+        if (!skips.obstacle_culling || may_touch(moved, box)) {
           active.push_back(moved);
         } else {
           ++counters.obstacles_culled;
@@ -649,6 +651,12 @@ void Simulation::set_sleep(const SleepSettings& settings) {
   m_world->wake_all();
 }
 const SleepSettings& Simulation::sleep_settings() const { return m_world->sleep; }
+
+void Simulation::set_skips(const Skips& skips) {
+  m_world->skips = skips;
+  for (auto& [id, e] : m_world->cloths) m_world->reallocate(e);  // results do not depend on them
+}
+const Skips& Simulation::skips() const { return m_world->skips; }
 bool Simulation::asleep(ClothId id) const { return m_world->cloth(id).data.asleep; }
 void Simulation::wake(ClothId id) { World::wake(m_world->cloth(id)); }
 

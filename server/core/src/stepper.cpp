@@ -5,7 +5,9 @@
 
 namespace drape::detail {
 
-void FreeSpans::build(int nx, int ny, const std::vector<Pin>& pins) {
+void FreeSpans::build(int nx, int ny, const std::vector<Pin>& pins, bool skip_pinned) {
+  m_nx = nx;
+  m_skip_pinned = skip_pinned;
   m_row_begin.assign(ny + 1, 0);
   m_pin_begin.assign(ny + 1, 0);
   m_spans.clear();
@@ -77,16 +79,17 @@ void evaluate(const StepContext& ctx, Workspace& ws, const Field3& x, const Fiel
   };
   parallel_for(ctx.executor, ctx.bands, task);
   ++ctx.counters.force_evaluations;
-  if (has_aero(ctx.model) || has_viscous_wind(ctx.model)) ++ctx.counters.wind_evaluations;
+  if (runs_wind(ctx.model)) ++ctx.counters.wind_evaluations;
 }
 
-// Calls f(begin, end) for each run of free particles (global indices), split over the bands.
+// Calls f(begin, end) for each run of particles the integrator updates (global indices), split
+// over the bands.
 template <class F>
-void for_free_runs(const StepContext& ctx, F&& f) {
+void for_updated_runs(const StepContext& ctx, F&& f) {
   auto task = [&](int t) {
     const auto [r0, r1] = band_rows(t, ctx.bands, ctx.model.ny);
     for (int j = r0; j < r1; ++j) {
-      ctx.spans.for_row(j, [&](int i0, int i1) { f(j * ctx.model.nx + i0, j * ctx.model.nx + i1); });
+      ctx.spans.for_updated_row(j, [&](int i0, int i1) { f(j * ctx.model.nx + i0, j * ctx.model.nx + i1); });
     }
   };
   parallel_for(ctx.executor, ctx.bands, task);
@@ -188,7 +191,7 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
           const double* __restrict a3 = band.row(R::kA3, c, q);
           double* __restrict xf = xo.c[c] + static_cast<long>(q) * nx;
           double* __restrict vf = vo.c[c] + static_cast<long>(q) * nx;
-          ctx.spans.for_row(q, [&](int i0, int i1) {
+          ctx.spans.for_updated_row(q, [&](int i0, int i1) {
 #pragma GCC ivdep
             for (int i = i0; i < i1; ++i) {
               xf[i] = xr[i] + h * vr[i] + x_weight * ((a1[i] + a2[i]) + a3[i]);
@@ -231,7 +234,7 @@ void step_rk4(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, doubl
   };
   parallel_for(ctx.executor, ctx.bands, task);
   ctx.counters.force_evaluations += 4;
-  if (has_aero(ctx.model) || has_viscous_wind(ctx.model)) ctx.counters.wind_evaluations += 4;
+  if (runs_wind(ctx.model)) ctx.counters.wind_evaluations += 4;
   finish_step(ctx, ws, x, v, h);
 }
 
@@ -241,7 +244,7 @@ void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, dou
   const MutableFieldView xo = mutable_view(ws.x_out), vo = mutable_view(ws.v_out);
   const RowSource x0 = rows_of(x, nx), v0 = rows_of(v, nx);
   auto sink = [&](int j, const double* const* a) {
-    ctx.spans.for_row(j, [&](int i0, int i1) {
+    ctx.spans.for_updated_row(j, [&](int i0, int i1) {
       for (int c = 0; c < 3; ++c) {
         const double* __restrict ar = a[c];
         const double* __restrict xr = x0.row(c, j);
@@ -272,7 +275,7 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
   if (!ws.accel_valid) evaluate(ctx, ws, x, v, store);
   const MutableFieldView xo = mutable_view(ws.x_out), vh = mutable_view(ws.vs);
   const RowSource x0 = rows_of(x, nx), v0 = rows_of(v, nx);
-  for_free_runs(ctx, [&](int begin, int end) {
+  for_updated_runs(ctx, [&](int begin, int end) {
     for (int c = 0; c < 3; ++c) {
       for (int i = begin; i < end; ++i) {
         vh.c[c][i] = v0.base[c][i] + 0.5 * h * acc.c[c][i];
@@ -285,7 +288,7 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
   auto kick = [&](int j, const double* const* a) {
     store(j, a);
     const long o = static_cast<long>(j) * nx;
-    ctx.spans.for_row(j, [&](int i0, int i1) {
+    ctx.spans.for_updated_row(j, [&](int i0, int i1) {
       for (int c = 0; c < 3; ++c) {
         for (int i = i0; i < i1; ++i) vo.c[c][o + i] = vh.c[c][o + i] + 0.5 * h * a[c][i];
       }
@@ -349,7 +352,7 @@ TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& 
   }
   ws.stage_v[0] = v;
   for (int s = 1; s < kStages; ++s) {
-    for_free_runs(ctx, [&](int begin, int end) {
+    for_updated_runs(ctx, [&](int begin, int end) {
       for (int c = 0; c < 3; ++c) {
         const double* __restrict x0 = x.col(c).data();
         const double* __restrict v0 = v.col(c).data();

@@ -10,14 +10,26 @@
 
 namespace drape::detail {
 
-// The particles the integrator updates (in each row, the runs [i0, i1) between pinned
-// particles) and the pinned ones, row by row.
+// The free particles (in each row, the runs [i0, i1) between pinned particles) and the pinned
+// ones, row by row. The integrator updates only the free runs; with skip_pinned false it updates
+// whole rows, and the pinned particles' results are then overwritten by their prescribed motion
+// (the same state, at more cost: only to measure what the skip saves).
 class FreeSpans {
  public:
-  void build(int nx, int ny, const std::vector<Pin>& pins);  // pins sorted by particle
+  void build(int nx, int ny, const std::vector<Pin>& pins, bool skip_pinned);  // pins sorted by particle
+  // f(i0, i1) for each run of free particles of row j.
   template <class F>
   void for_row(int j, F&& f) const {
     for (int k = m_row_begin[j]; k < m_row_begin[j + 1]; ++k) f(m_spans[k].first, m_spans[k].second);
+  }
+  // f(i0, i1) for each run of row j that the integrator updates.
+  template <class F>
+  void for_updated_row(int j, F&& f) const {
+    if (m_skip_pinned) {
+      for_row(j, f);
+    } else {
+      f(0, m_nx);
+    }
   }
   // Indices into the pin list of the pins in row j.
   int pins_begin(int j) const { return m_pin_begin[j]; }
@@ -29,6 +41,8 @@ class FreeSpans {
   std::vector<std::pair<int, int>> m_spans;  // [i0, i1) within the row
   std::vector<int> m_pin_begin;              // (ny + 1) offsets into the pin list
   long m_free = 0;
+  int m_nx = 0;
+  bool m_skip_pinned = true;
 };
 
 // Rows [begin, end) of band t when ny rows are split into `count` bands.

@@ -74,6 +74,10 @@ struct ClothModel {
   double cell_v = 0.0;  // lattice spacing along v, m
   std::array<SpringFamily, kSpringFamilies> springs{};
   ExternalForces forces{};
+  // The force kernel leaves out the passes of terms that add nothing (wind of zero coefficient,
+  // the damping of undamped springs). Turned off only to measure what that saves (drape bench
+  // skip); the forces are the same either way.
+  bool skip_inactive_terms = true;
 
   int particle_count() const { return nx * ny; }
   int index(int i, int j) const { return j * nx + i; }

@@ -64,6 +64,16 @@ struct SleepSettings {
   double duration = 0.5;  // s
 };
 
+// Work a scene does not need, and which is therefore skipped. Every skip is on by default and
+// leaves the results unchanged (to the bit, but for the sign of a zero); each can be turned off
+// to measure what it saves (drape bench skip). Sleeping, which does change the motion (a
+// sleeping cloth stays put), is set with SleepSettings.
+struct Skips {
+  bool inactive_terms = true;    // force passes of wind of zero coefficient and of undamped springs' damping
+  bool obstacle_culling = true;  // obstacles whose bounds miss a cloth's are not tested against its particles
+  bool pinned_particles = true;  // the integrator does not update pinned particles
+};
+
 // Counts of work actually done, for the tests and benchmarks of the skips.
 struct WorkCounters {
   std::uint64_t steps = 0;                 // cloth steps
@@ -156,6 +166,10 @@ class Simulation {
   const SleepSettings& sleep_settings() const;
   bool asleep(ClothId id) const;
   void wake(ClothId id);
+
+  // --- skipped work ---
+  void set_skips(const Skips& skips);
+  const Skips& skips() const;
 
   // --- measurements ---
   Energy energy(ClothId id) const;
