@@ -6,8 +6,9 @@ target_link_libraries(drape_runtime PUBLIC drape::core drape_protocol Threads::T
 drape_target_defaults(drape_runtime)
 
 add_executable(drape main.cpp run_command.cpp serve_command.cpp health_command.cpp bench/bench_command.cpp
-                     bench/report.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/throughput.cpp)
-target_link_libraries(drape PRIVATE drape_runtime drape_ws drape::asio CLI11::CLI11)
+                     bench/report.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/stream.cpp
+                     bench/throughput.cpp)
+target_link_libraries(drape PRIVATE drape_runtime drape_ws drape_ws_client drape::asio CLI11::CLI11)
 target_compile_definitions(drape PRIVATE DRAPE_WEB_DIR="${DRAPE_WEB_DIR}" DRAPE_SCENE_DIR="${DRAPE_SCENE_DIR}"
                                          DRAPE_VERSION="${PROJECT_VERSION}")
 drape_target_defaults(drape)

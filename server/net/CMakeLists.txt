@@ -18,3 +18,9 @@ add_library(drape_ws ws_server.cpp)
 target_include_directories(drape_ws PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(drape_ws PUBLIC drape_protocol PRIVATE drape::asio websocketpp::websocketpp)
 drape_target_defaults(drape_ws)
+
+# A WebSocket client of the server (drape bench stream, the tests and the benchmarks).
+add_library(drape_ws_client ws_client.cpp)
+target_include_directories(drape_ws_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(drape_ws_client PUBLIC drape_protocol Threads::Threads PRIVATE drape::asio websocketpp::websocketpp)
+drape_target_defaults(drape_ws_client)

@@ -15,7 +15,8 @@
 
 #include "frame_codec.hpp"
 #include "test_server_support.hpp"
-#include "ws_test_client.hpp"
+#include "stalled_client.hpp"
+#include "ws_client.hpp"
 
 namespace drape {
 namespace {
@@ -23,7 +24,7 @@ namespace {
 using nlohmann::json;
 using std::chrono::milliseconds;
 using test::TestServer;
-using testing::WsTestClient;
+using net::WsClient;
 
 constexpr milliseconds kWait{10000};
 
@@ -52,14 +53,14 @@ class Server : public ::testing::Test {
     m_server = std::make_unique<TestServer>(scene, options);
   }
   // A client that is open and has had its hello.
-  std::unique_ptr<WsTestClient> connect(const std::string& subprotocol = "drape.1") {
-    auto c = std::make_unique<WsTestClient>(m_endpoint, "127.0.0.1", m_server->port(), subprotocol);
+  std::unique_ptr<WsClient> connect(const std::string& subprotocol = "drape.1") {
+    auto c = std::make_unique<WsClient>(m_endpoint, "127.0.0.1", m_server->port(), subprotocol);
     EXPECT_TRUE(c->wait_open(kWait));
     EXPECT_TRUE(c->wait_json("hello", kWait));
     return c;
   }
   // Sends a command and returns its reply, which must be ok.
-  json ok(WsTestClient& c, json command) {
+  json ok(WsClient& c, json command) {
     const std::optional<json> reply = c.request(std::move(command), kWait);
     EXPECT_TRUE(reply.has_value());
     if (!reply) return json::object();
@@ -67,7 +68,7 @@ class Server : public ::testing::Test {
     return *reply;
   }
   // Sends a command and checks that it is refused with that code.
-  json refused(WsTestClient& c, json command, const std::string& code) {
+  json refused(WsClient& c, json command, const std::string& code) {
     const std::optional<json> reply = c.request(std::move(command), kWait);
     EXPECT_TRUE(reply.has_value());
     if (!reply) return json::object();
@@ -77,25 +78,25 @@ class Server : public ::testing::Test {
     return *reply;
   }
   // The first frame whose index is at least `frame`.
-  protocol::DecodedFrame frame_at_least(WsTestClient& c, std::uint32_t frame) {
+  protocol::DecodedFrame frame_at_least(WsClient& c, std::uint32_t frame) {
     const auto f = c.wait_frame(kWait, [frame](const protocol::DecodedFrame& d) { return d.header.frame >= frame; });
     EXPECT_TRUE(f.has_value()) << "no frame >= " << frame;
     return f ? *f : protocol::DecodedFrame{};
   }
   // Proof the simulation still runs: frames keep coming, newer than any seen so far.
-  void expect_alive(WsTestClient& c) {
+  void expect_alive(WsClient& c) {
     const auto stats = c.wait_json("stats", kWait);
     ASSERT_TRUE(stats);
     frame_at_least(c, (*stats)["frame"].get<std::uint32_t>() + 2);
   }
 
-  testing::ClientEndpoint m_endpoint;
+  net::ClientEndpoint m_endpoint;
   std::unique_ptr<TestServer> m_server;
 };
 
 TEST_F(Server, ANewClientGetsHelloStateTopologyAndFrames) {
   start();
-  WsTestClient c(m_endpoint, "127.0.0.1", m_server->port());
+  WsClient c(m_endpoint, "127.0.0.1", m_server->port());
   ASSERT_TRUE(c.wait_open(kWait));
   const auto hello = c.wait_json("hello", kWait);
   ASSERT_TRUE(hello);
@@ -120,12 +121,12 @@ TEST_F(Server, ANewClientGetsHelloStateTopologyAndFrames) {
 
 TEST_F(Server, AVersionMismatchClosesWithAReason) {
   start();
-  WsTestClient wrong(m_endpoint, "127.0.0.1", m_server->port(), "drape.9");
+  WsClient wrong(m_endpoint, "127.0.0.1", m_server->port(), "drape.9");
   const auto closed = wrong.wait_closed(kWait);
   ASSERT_TRUE(closed);
   EXPECT_EQ(closed->code, net::kCloseVersionMismatch);
   EXPECT_NE(closed->reason.find("drape.1"), std::string::npos) << closed->reason;
-  WsTestClient none(m_endpoint, "127.0.0.1", m_server->port(), "");
+  WsClient none(m_endpoint, "127.0.0.1", m_server->port(), "");
   const auto closed_none = none.wait_closed(kWait);
   ASSERT_TRUE(closed_none);
   EXPECT_EQ(closed_none->code, net::kCloseVersionMismatch);
@@ -184,7 +185,7 @@ TEST_F(Server, ResetWithANewGridSendsTheTopologyBeforeItsFrames) {
   // Messages keep their order: the new topology arrives before any frame of 70 vertices.
   bool topology_seen = false;
   for (;;) {
-    const auto m = c->wait_for([](const testing::Received&) { return true; }, kWait);
+    const auto m = c->wait_for([](const net::Received&) { return true; }, kWait);
     ASSERT_TRUE(m);
     if (!m->binary) {
       topology_seen = topology_seen || json::parse(m->data).value("type", "") == "topology";
@@ -249,7 +250,7 @@ TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   c->take_all();
   c->wait_json("stats", kWait);
   c->wait_json("stats", kWait);
-  for (const testing::Received& m : c->take_all()) EXPECT_FALSE(m.binary) << "no frames after frames: false";
+  for (const net::Received& m : c->take_all()) EXPECT_FALSE(m.binary) << "no frames after frames: false";
 }
 
 TEST_F(Server, ASlowSubscriberStillSeesChangesMadeWhilePaused) {
@@ -352,7 +353,7 @@ TEST_F(Server, ClientsBeyondTheLimitAreClosedWithAReason) {
   start(hanging_scene(), with_limits(2, 1L << 20));
   auto a = connect();
   auto b = connect();
-  WsTestClient third(m_endpoint, "127.0.0.1", m_server->port());
+  WsClient third(m_endpoint, "127.0.0.1", m_server->port());
   const auto closed = third.wait_closed(kWait);
   ASSERT_TRUE(closed);
   EXPECT_EQ(closed->code, 1013);
@@ -391,9 +392,9 @@ TEST_F(Server, HttpServesFilesHealthAndRefusesTraversal) {
 
 TEST_F(Server, TwentyClientsKeepTheirRateWhileOneIsStalled) {
   start(hanging_scene(64));
-  testing::StalledClient stalled("127.0.0.1", m_server->port());
+  test::StalledClient stalled("127.0.0.1", m_server->port());
   ASSERT_TRUE(stalled.handshake_ok());
-  std::vector<std::unique_ptr<WsTestClient>> clients;
+  std::vector<std::unique_ptr<WsClient>> clients;
   for (int k = 0; k < 19; ++k) {
     clients.push_back(connect());
     clients.back()->set_keep_frames(false);
@@ -455,8 +456,8 @@ TEST(ServeProcess, SigtermClosesClientsAndExitsCleanly) {
   const std::size_t colon = line.find("127.0.0.1:");
   ASSERT_NE(colon, std::string::npos) << line;
   const int port = std::stoi(line.substr(colon + 10));
-  testing::ClientEndpoint endpoint;
-  WsTestClient c(endpoint, "127.0.0.1", static_cast<std::uint16_t>(port));
+  net::ClientEndpoint endpoint;
+  WsClient c(endpoint, "127.0.0.1", static_cast<std::uint16_t>(port));
   ASSERT_TRUE(c.wait_open(kWait));
   ASSERT_TRUE(c.wait_frame(kWait));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);

@@ -123,6 +123,27 @@ class Bench(unittest.TestCase):
         # both encodings of one frame: 16-byte header plus 12 (f32) and 6 (q16) bytes a particle, at least
         self.assertGreaterEqual(rows["no client connected"]["work_not_skipped"], 18 * n2)
 
+    def test_stream(self):
+        suite, files = self.run_suite("stream")
+        self.check_files(suite, files)
+        throughput, latency = suite["tables"]["stream_throughput"], suite["tables"]["stream_latency"]
+        cases = {(r["cloth"], r["encoding"], r["clients"]) for r in throughput}
+        self.assertEqual(cases, {(c, e, k) for c in ("64x64", "256x256") for e in ("f32", "q16") for k in (1, 10)})
+        self.assertEqual({(r["cloth"], r["encoding"], r["clients"]) for r in latency}, cases)
+        for r in throughput:
+            with self.subTest(case=(r["cloth"], r["encoding"], r["clients"])):
+                n2 = int(r["cloth"].split("x")[0]) ** 2
+                # a 64-byte header, then 3 floats (f32) or 3 uint16 (q16) per particle
+                self.assertEqual(r["frame_bytes"], 64 + (12 if r["encoding"] == "f32" else 6) * n2)
+                self.assertGreater(r["fps_min"], 0)
+                self.assertLessEqual(r["fps_min"], r["fps_median"])
+        for r in latency:
+            with self.subTest(case=(r["cloth"], r["encoding"], r["clients"])):
+                self.assertEqual((r["samples"], r["failures"]), (30, 0))
+                self.assertLessEqual(r["p50_ms"], r["p99_ms"])
+                self.assertLessEqual(r["p99_ms"], r["max_ms"])
+                self.assertGreater(r["reply_p50_ms"], 0)
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -1,6 +1,4 @@
-# Test and benchmark support: a WebSocket client for driving a server.
-add_library(drape_ws_test_client STATIC ws_test_client.cpp)
-target_include_directories(drape_ws_test_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(drape_ws_test_client PUBLIC drape_protocol Threads::Threads
-                                           PRIVATE drape::asio websocketpp::websocketpp)
-drape_target_defaults(drape_ws_test_client)
+# Test support: a client that stops reading, for the tests of slow clients.
+add_library(drape_test_support STATIC stalled_client.cpp)
+target_include_directories(drape_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+drape_target_defaults(drape_test_support)

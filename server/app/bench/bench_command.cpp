@@ -18,6 +18,7 @@ const std::map<std::string, SuiteFunction>& suites() {
   static const std::map<std::string, SuiteFunction> all{{"precision", bench::precision_suite},
                                                         {"skip", bench::skip_suite},
                                                         {"stability", bench::stability_suite},
+                                                        {"stream", bench::stream_suite},
                                                         {"throughput", bench::throughput_suite}};
   return all;
 }

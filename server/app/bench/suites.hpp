@@ -27,5 +27,8 @@ SuiteResult throughput_suite(const BenchOptions& options);
 // Time per frame with each skip of unneeded work on and off, the work it avoids, and whether
 // the results stay the same.
 SuiteResult skip_suite(const BenchOptions& options);
+// Frames/s and MB/s to 1, 10 and 50 clients, command-to-effect latency, server CPU per client,
+// against a `drape serve` child process over loopback.
+SuiteResult stream_suite(const BenchOptions& options);
 
 }  // namespace drape::bench

@@ -1,6 +1,6 @@
-// drape_stream_bench: the network path of a real `drape serve` process.
+// The stream suite: the network path of a real `drape serve` process.
 //
-// The server runs as a child process (`drape serve --no-web --port 0 --scene FILE --rate R
+// The server runs as a child process (this same binary: `drape serve --no-web --port 0 --scene FILE --rate R
 // --max-clients 100`, the port read from its first line of output) on a scene of one n x n
 // cloth that keeps moving and is cheap to step, so that the simulation does not dominate. All
 // clients share one ClientEndpoint (one io thread) in this process, on the same machine.
@@ -34,8 +34,9 @@
 // after a frame. "reply" is the round trip of the reply itself; "other CPU" is as above, over
 // the whole case.
 //
-// Run: drape_stream_bench [--quick] [--csv FILE] [--seconds S] [--latency-samples N]
-//      [--clients 1,10,50] [--sizes 64,256] [--drape PATH]; --help lists every option.
+//
+// The checks are on what must hold at any speed (every client receives frames, every probe's
+// effect is seen, no divergence, a clean exit on SIGTERM), never on a rate or a latency.
 
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -47,7 +48,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -69,16 +69,17 @@
 #include <thread>
 #include <vector>
 
-#include "ws_test_client.hpp"
+#include "suites.hpp"
+#include "ws_client.hpp"
 
 namespace drape::bench {
 namespace {
 
 using nlohmann::json;
-using testing::ClientEndpoint;
-using testing::Clock;
-using testing::Received;
-using testing::WsTestClient;
+using net::ClientEndpoint;
+using net::Clock;
+using net::Received;
+using net::WsClient;
 using Ms = std::chrono::milliseconds;
 
 constexpr int kMaxClients = 100;                        // --max-clients of the server
@@ -94,8 +95,9 @@ constexpr double kProbeWind = 0.5;                      // m/s, the probe's wind
 constexpr double kProbeWindCoefficient = 0.001;         // N*s/m per particle: a faint push
 constexpr double kGoldenFraction = 0.6180339887498949;  // spreads the probes' phases evenly
 
+// What a run measures: full, or --quick (1 s windows, 30 latency samples, up to 10 clients).
 struct Options {
-  std::string drape = DRAPE_BINARY;
+  std::string drape;     // this binary
   double seconds = 3.0;  // s, measured window
   double warmup = 1.0;   // s, before each window
   int latency_samples = 200;
@@ -103,8 +105,6 @@ struct Options {
   std::vector<int> clients{1, 10, 50};
   std::vector<int> latency_clients{1, 10};
   std::vector<int> sizes{64, 256};
-  std::string csv;
-  bool quick = false;
 };
 
 // --- the scene ---
@@ -221,7 +221,7 @@ class ServerProcess {
       const pid_t r = ::waitpid(m_pid, &status, WNOHANG);
       if (r == m_pid || (r < 0 && errno != EINTR)) break;
       if (Clock::now() >= deadline) {
-        std::fprintf(stderr, "drape_stream_bench: the server did not exit on SIGTERM; killing it\n");
+        std::fprintf(stderr, "drape bench stream: the server did not exit on SIGTERM; killing it\n");
         ::kill(m_pid, SIGKILL);
         ::waitpid(m_pid, &status, 0);
         break;
@@ -355,7 +355,7 @@ struct Stats {
   bool paused = false;
 };
 
-Stats next_stats(WsTestClient& monitor) {
+Stats next_stats(WsClient& monitor) {
   std::optional<Received> r = monitor.wait_for([](const Received& m) { return is_type(m, "stats"); }, kStatsTimeout);
   if (!r) throw std::runtime_error("no stats message from the server");
   const json j = json::parse(r->data);
@@ -370,10 +370,10 @@ Stats next_stats(WsTestClient& monitor) {
   return s;
 }
 
-std::vector<std::unique_ptr<WsTestClient>> connect_clients(ClientEndpoint& endpoint, std::uint16_t port, int count) {
-  std::vector<std::unique_ptr<WsTestClient>> clients;
+std::vector<std::unique_ptr<WsClient>> connect_clients(ClientEndpoint& endpoint, std::uint16_t port, int count) {
+  std::vector<std::unique_ptr<WsClient>> clients;
   for (int i = 0; i < count; ++i) {
-    clients.push_back(std::make_unique<WsTestClient>(endpoint, "127.0.0.1", port));
+    clients.push_back(std::make_unique<WsClient>(endpoint, "127.0.0.1", port));
     clients.back()->set_keep_frames(false);
   }
   for (auto& c : clients) {
@@ -384,7 +384,7 @@ std::vector<std::unique_ptr<WsTestClient>> connect_clients(ClientEndpoint& endpo
 }
 
 // Closes every client first, so that their closing handshakes overlap, then destroys them.
-void disconnect(std::vector<std::unique_ptr<WsTestClient>>& clients) {
+void disconnect(std::vector<std::unique_ptr<WsClient>>& clients) {
   for (auto& c : clients) c->close();
   clients.clear();
 }
@@ -405,9 +405,11 @@ struct ThroughputRow {
   double bench_cpu_pct = 0;
   double other_cpu_pct = 0;
   double window = 0;  // s
+  int divergences = 0;  // as the server's stats counted them by the end of the window
+  bool paused = false;
 };
 
-ThroughputRow measure_throughput(ClientEndpoint& endpoint, ServerProcess& server, WsTestClient& monitor, int n,
+ThroughputRow measure_throughput(ClientEndpoint& endpoint, ServerProcess& server, WsClient& monitor, int n,
                                  int count, const std::string& encoding, const Options& o) {
   auto clients = connect_clients(endpoint, server.port(), count);
   for (auto& c : clients) require_ok(c->request(subscribe_command(o.rate, encoding, true), kReplyTimeout), "subscribe");
@@ -456,9 +458,8 @@ ThroughputRow measure_throughput(ClientEndpoint& endpoint, ServerProcess& server
     row.server_fps_mean += s.fps / static_cast<double>(window.size());
     row.server_fps_min = std::min(row.server_fps_min, s.fps);
     row.lagging_clients_max = std::max(row.lagging_clients_max, s.lagging_clients);
-    if (s.divergences > 0 || s.paused)
-      std::fprintf(stderr, "drape_stream_bench: warning: the cloth diverged or the server paused (%d divergences)\n",
-                   s.divergences);
+    row.divergences = std::max(row.divergences, s.divergences);
+    row.paused = row.paused || s.paused;
   }
   for (auto& c : clients)
     for (const Received& r : c->take_all())
@@ -516,7 +517,7 @@ LatencyRow measure_latency(ClientEndpoint& endpoint, ServerProcess& server, int 
                            const std::string& encoding, const Options& o) {
   auto others = connect_clients(endpoint, server.port(), count - 1);
   for (auto& c : others) require_ok(c->request(subscribe_command(o.rate, encoding, true), kReplyTimeout), "subscribe");
-  WsTestClient probe(endpoint, "127.0.0.1", server.port());
+  WsClient probe(endpoint, "127.0.0.1", server.port());
   probe.set_keep_frames(false);
   FrameRecorder recorder;
   probe.on_frame([&recorder](const protocol::FrameHeader& h, Clock::time_point at) { recorder.add(h.frame, at); });
@@ -574,143 +575,132 @@ LatencyRow measure_latency(ClientEndpoint& endpoint, ServerProcess& server, int 
   return row;
 }
 
-// --- output ---
+// --- the suite ---
 
 std::string size_name(int n) { return std::to_string(n) + "x" + std::to_string(n); }
-
-void print_throughput(const std::vector<ThroughputRow>& rows, double rate) {
-  std::printf("\nThroughput (every client subscribed at %g frames/s; fps/client over the window)\n", rate);
-  std::printf("%-8s %-4s %7s %10s | %8s %8s | %9s | %8s %8s %8s | %8s %8s | %6s %6s | %7s | %6s %6s\n", "cloth", "enc",
-              "clients", "frame B", "fps min", "fps med", "MB/s", "srv CPU%", "%/client", "net%/cl", "srv fps",
-              "fps min", "lag nt", "lag cl", "RSS MiB", "bench%", "other%");
-  for (const ThroughputRow& r : rows)
-    std::printf(
-        "%-8s %-4s %7d %10zu | %8.1f %8.1f | %9.1f | %8.1f %8.2f %8.2f | %8.1f %8.1f | %6d %6d | %7.1f | %6.1f %6.1f\n",
-        size_name(r.n).c_str(), r.encoding.c_str(), r.clients, r.frame_bytes, r.fps_min, r.fps_median, r.mb_per_s,
-        r.cpu_pct, r.cpu_pct_per_client, r.net_pct_per_client, r.server_fps_mean, r.server_fps_min, r.lagging_notices,
-        r.lagging_clients_max, r.rss_mib, r.bench_cpu_pct, r.other_cpu_pct);
+std::string case_name(int n, const std::string& encoding, int clients) {
+  return size_name(n) + " " + encoding + ", " + std::to_string(clients) + (clients == 1 ? " client" : " clients");
 }
 
-void print_latency(const std::vector<LatencyRow>& rows) {
-  std::printf("\nCommand-to-effect latency (set_params to the first frame reflecting it, at the probe; ms)\n");
-  std::printf("%-8s %-4s %7s %7s %5s | %8s %8s %8s | %9s | %6s\n", "cloth", "enc", "clients", "samples", "fail", "p50",
-              "p99", "max", "reply p50", "other%");
-  for (const LatencyRow& r : rows)
-    std::printf("%-8s %-4s %7d %7d %5d | %8.2f %8.2f %8.2f | %9.2f | %6.1f\n", size_name(r.n).c_str(),
-                r.encoding.c_str(), r.clients, r.samples, r.failures, r.p50, r.p99, r.max, r.reply_p50,
-                r.other_cpu_pct);
+// Writes the scene of n x n to a file of dir and returns its path.
+std::string write_scene(const std::filesystem::path& dir, int n) {
+  const std::filesystem::path file = dir / ("stream_" + std::to_string(n) + ".json");
+  std::ofstream(file) << scene_json(n).dump(2) << "\n";
+  return file.string();
 }
 
-void write_csv(const std::string& path, const std::vector<ThroughputRow>& throughput,
-               const std::vector<LatencyRow>& latency) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  out << "kind,cloth,particles,encoding,clients,frame_bytes,window_s,fps_min,fps_median,mb_per_s,server_cpu_pct,"
-         "server_cpu_pct_per_client,net_cpu_pct_per_client,server_fps_mean,server_fps_min,lagging_notices,"
-         "lagging_clients_max,server_rss_mib,bench_cpu_pct,other_cpu_pct,samples,failures,latency_p50_ms,latency_p99_"
-         "ms,"
-         "latency_max_ms,reply_p50_ms\n";
-  for (const ThroughputRow& r : throughput)
-    out << "throughput," << size_name(r.n) << ',' << r.n * r.n << ',' << r.encoding << ',' << r.clients << ','
-        << r.frame_bytes << ',' << r.window << ',' << r.fps_min << ',' << r.fps_median << ',' << r.mb_per_s << ','
-        << r.cpu_pct << ',' << r.cpu_pct_per_client << ',' << r.net_pct_per_client << ',' << r.server_fps_mean << ','
-        << r.server_fps_min << ',' << r.lagging_notices << ',' << r.lagging_clients_max << ',' << r.rss_mib << ','
-        << r.bench_cpu_pct << ',' << r.other_cpu_pct << ",,,,,,\n";
-  for (const LatencyRow& r : latency)
-    out << "latency," << size_name(r.n) << ',' << r.n * r.n << ',' << r.encoding << ',' << r.clients
-        << ",,,,,,,,,,,,,,," << r.other_cpu_pct << ',' << r.samples << ',' << r.failures << ',' << r.p50 << ',' << r.p99
-        << ',' << r.max << ',' << r.reply_p50 << '\n';
-}
-
-int run(const Options& o) {
+void run_cases(const Options& o, const BenchOptions& bo, Table& throughput, Table& latency, SuiteResult& result) {
   namespace fs = std::filesystem;
-  std::string dir_template = (fs::temp_directory_path() / "drape_stream_bench.XXXXXX").string();
+  std::string dir_template = (fs::temp_directory_path() / "drape_bench_stream.XXXXXX").string();
   if (::mkdtemp(dir_template.data()) == nullptr) throw std::runtime_error("cannot make a temporary directory");
-  const fs::path dir = dir_template;
   struct Cleanup {
     fs::path dir;
     ~Cleanup() {
       std::error_code ec;
       fs::remove_all(dir, ec);
     }
-  } cleanup{dir};
-
-  std::printf("drape_stream_bench: %s, %u hardware threads, window %g s, warm-up %g s, %d latency samples\n",
-              o.quick ? "quick" : "full", std::thread::hardware_concurrency(), o.seconds, o.warmup, o.latency_samples);
-  std::printf("server: %s serve --no-web --port 0 --rate %g --max-clients %d --scene stream_N.json\n", o.drape.c_str(),
-              o.rate, kMaxClients);
-  std::fflush(stdout);
-
-  std::vector<ThroughputRow> throughput;
-  std::vector<LatencyRow> latency;
+  } cleanup{dir_template};
   ClientEndpoint endpoint;
   const std::vector<std::string> encodings{"f32", "q16"};
   for (int n : o.sizes) {
-    const fs::path scene_file = dir / ("stream_" + std::to_string(n) + ".json");
-    std::ofstream(scene_file) << scene_json(n).dump(2) << "\n";
-    std::printf("scene %s: %s\n", size_name(n).c_str(), scene_json(n).dump().c_str());
-    std::fflush(stdout);
-    ServerProcess server(o.drape, scene_file.string(), o.rate);
-    std::fprintf(stderr, "%s\n", server.first_line().c_str());
+    ServerProcess server(o.drape, write_scene(cleanup.dir, n), o.rate);
+    progress(bo, "stream: %s", server.first_line().c_str());
     {
-      WsTestClient monitor(endpoint, "127.0.0.1", server.port());
+      WsClient monitor(endpoint, "127.0.0.1", server.port());
       if (!monitor.wait_open(kOpenTimeout)) throw std::runtime_error("the monitor could not connect");
       require_ok(monitor.request(subscribe_command(o.rate, "f32", false), kReplyTimeout), "subscribe");
-      for (int count : o.clients)
+      for (int count : o.clients) {
         for (const std::string& encoding : encodings) {
-          std::fprintf(stderr, "throughput: %s %s, %d clients\n", size_name(n).c_str(), encoding.c_str(), count);
-          throughput.push_back(measure_throughput(endpoint, server, monitor, n, count, encoding, o));
+          progress(bo, "stream: throughput, %s %s, %d clients", size_name(n).c_str(), encoding.c_str(), count);
+          const ThroughputRow r = measure_throughput(endpoint, server, monitor, n, count, encoding, o);
+          throughput.add({size_name(n), r.encoding, static_cast<long>(r.clients), static_cast<long>(r.frame_bytes),
+                          r.fps_min, r.fps_median, r.mb_per_s, r.cpu_pct, r.cpu_pct_per_client,
+                          r.net_pct_per_client, r.server_fps_mean, r.server_fps_min,
+                          static_cast<long>(r.lagging_notices), static_cast<long>(r.lagging_clients_max), r.rss_mib,
+                          r.other_cpu_pct});
+          const std::string name = case_name(n, encoding, count);
+          result.check(name + ": every client receives frames", r.fps_min > 0.0,
+                       "fewest frames/s of a client: " + format_number(r.fps_min, 3));
+          result.check(name + ": the cloth runs", r.divergences == 0 && !r.paused,
+                       std::to_string(r.divergences) + " divergences" + (r.paused ? ", paused" : ""));
+          if (n == 256 && count == 10) {
+            result.figures["frames_per_s_256_to_10_clients"][encoding] = r.fps_min;
+          }
         }
-    }
-    for (int count : o.latency_clients)
-      for (const std::string& encoding : encodings) {
-        std::fprintf(stderr, "latency: %s %s, %d clients\n", size_name(n).c_str(), encoding.c_str(), count);
-        latency.push_back(measure_latency(endpoint, server, n, count, encoding, o));
       }
-    const double rss = server.rss_mib();
+    }
+    for (int count : o.latency_clients) {
+      for (const std::string& encoding : encodings) {
+        progress(bo, "stream: latency, %s %s, %d clients", size_name(n).c_str(), encoding.c_str(), count);
+        const LatencyRow r = measure_latency(endpoint, server, n, count, encoding, o);
+        latency.add({size_name(n), r.encoding, static_cast<long>(r.clients), static_cast<long>(r.samples),
+                     static_cast<long>(r.failures), r.p50, r.p99, r.max, r.reply_p50, r.other_cpu_pct});
+        result.check(case_name(n, encoding, count) + ": every command's effect is seen",
+                     r.failures == 0 && r.samples == o.latency_samples,
+                     std::to_string(r.samples) + " of " + std::to_string(o.latency_samples) + " probes");
+        if (n == 256 && count == 10) result.figures["latency_p99_ms_256_10_clients"][encoding] = r.p99;
+      }
+    }
     const int status = server.stop();
-    std::fprintf(stderr, "server for %s: RSS %.1f MiB at the end, exit status %d\n", size_name(n).c_str(), rss, status);
+    result.check(size_name(n) + ": the server exits cleanly on SIGTERM", status == 0,
+                 "exit status " + std::to_string(status));
   }
-  print_throughput(throughput, o.rate);
-  print_latency(latency);
-  if (!o.csv.empty()) write_csv(o.csv, throughput, latency);
-  return 0;
 }
 
 }  // namespace
-}  // namespace drape::bench
 
-int main(int argc, char** argv) {
-  drape::bench::Options o;
-  CLI::App app{"Throughput and command latency of a `drape serve` process over WebSocket"};
-  app.add_option("--drape", o.drape, "The drape binary to serve with")->capture_default_str();
-  app.add_option("--seconds", o.seconds, "Measured window per case, s")->check(CLI::Range(0.25, 3600.0));
-  app.add_option("--warmup", o.warmup, "Warm-up before each window, s")->check(CLI::Range(0.0, 600.0));
-  app.add_option("--latency-samples", o.latency_samples, "Commands timed per latency case")
-      ->check(CLI::Range(1, 100000));
-  app.add_option("--rate", o.rate, "The server's frame rate, frames/s")->check(CLI::Range(1.0, 1000.0));
-  app.add_option("--clients", o.clients, "Client counts of the throughput cases")
-      ->delimiter(',')
-      ->check(CLI::Range(1, 99));
-  app.add_option("--latency-clients", o.latency_clients, "Client counts (the probe included) of the latency cases")
-      ->delimiter(',')
-      ->check(CLI::Range(1, 99));
-  app.add_option("--sizes", o.sizes, "Cloth sizes n (n x n particles)")->delimiter(',')->check(CLI::Range(2, 1024));
-  app.add_option("--csv", o.csv, "Also write the rows to this CSV file");
-  app.add_flag("--quick", o.quick,
-               "1 s windows, 0.5 s warm-ups, 30 latency samples, 1 and 10 clients (under a minute)");
-  CLI11_PARSE(app, argc, argv);
-  if (o.quick) {
-    if (app.count("--seconds") == 0) o.seconds = 1.0;
-    if (app.count("--warmup") == 0) o.warmup = 0.5;
-    if (app.count("--latency-samples") == 0) o.latency_samples = 30;
-    if (app.count("--clients") == 0) o.clients = {1, 10};
+SuiteResult stream_suite(const BenchOptions& bo) {
+  SuiteResult result;
+  Options o;
+  std::error_code ec;
+  o.drape = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (bo.quick) {
+    o.seconds = 1.0;
+    o.warmup = 0.5;
+    o.latency_samples = 30;
+    o.clients = {1, 10};
   }
   ::signal(SIGPIPE, SIG_IGN);
+  Table throughput("stream_throughput",
+                   "stream: frames to every client subscribed at 60 frames/s (fps per client over a " +
+                       format_number(o.seconds, 2) + " s window; CPU in % of one core)",
+                   {{"cloth"},
+                    {"encoding"},
+                    {"clients"},
+                    {"frame_bytes"},
+                    {"fps_min", 3},
+                    {"fps_median", 3},
+                    {"MB_per_s", 3},
+                    {"server_cpu_percent", 3},
+                    {"cpu_percent_per_client", 3},
+                    {"net_cpu_percent_per_client", 3},
+                    {"server_fps_mean", 3},
+                    {"server_fps_min", 3},
+                    {"lagging_notices"},
+                    {"lagging_clients_max"},
+                    {"server_rss_MiB", 3},
+                    {"other_cpu_percent", 3}});
+  Table latency("stream_latency",
+                "stream: command-to-effect latency, set_params to the first frame that reflects it, at the probe (ms)",
+                {{"cloth"},
+                 {"encoding"},
+                 {"clients"},
+                 {"samples"},
+                 {"failures"},
+                 {"p50_ms", 3},
+                 {"p99_ms", 3},
+                 {"max_ms", 3},
+                 {"reply_p50_ms", 3},
+                 {"other_cpu_percent", 3}});
   try {
-    return drape::bench::run(o);
+    if (ec) throw std::runtime_error("cannot find this binary: " + ec.message());
+    run_cases(o, bo, throughput, latency, result);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "drape_stream_bench: %s\n", e.what());
-    return 1;
+    result.check("the stream cases run", false, e.what());
   }
+  result.tables.push_back(std::move(throughput));
+  result.tables.push_back(std::move(latency));
+  return result;
 }
+
+}  // namespace drape::bench

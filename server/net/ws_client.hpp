@@ -1,8 +1,8 @@
 #pragma once
-// A WebSocket client for tests and benchmarks that drive a running `drape serve`.
+// A WebSocket client of `drape serve`, for `drape bench stream`, the tests and the benchmarks.
 //
-// One ClientEndpoint runs one background Asio thread that serves every WsTestClient made on it,
-// so fifty clients need one thread, not fifty. A WsTestClient keeps what the server sends in
+// One ClientEndpoint runs one background Asio thread that serves every WsClient made on it,
+// so fifty clients need one thread, not fifty. A WsClient keeps what the server sends in
 // arrival order until the test takes it; every wait is a condition-variable wait with a timeout.
 // Every method may be called from any thread while the io thread receives.
 //
@@ -19,7 +19,7 @@
 
 #include "frame_codec.hpp"
 
-namespace drape::testing {
+namespace drape::net {
 
 using Clock = std::chrono::steady_clock;
 
@@ -36,7 +36,7 @@ struct CloseInfo {
   std::string reason;  // the server's close reason; for a failed handshake, why it failed
 };
 
-// Runs the io thread for its clients. It must outlive every WsTestClient made on it.
+// Runs the io thread for its clients. It must outlive every WsClient made on it.
 class ClientEndpoint {
  public:
   ClientEndpoint();   // starts the io thread
@@ -47,21 +47,21 @@ class ClientEndpoint {
   struct Impl;
 
  private:
-  friend class WsTestClient;
+  friend class WsClient;
   std::unique_ptr<Impl> m_impl;
 };
 
-class WsTestClient {
+class WsClient {
  public:
   using FrameHook = std::function<void(const protocol::FrameHeader&, Clock::time_point)>;
 
   // Opens ws://host:port<resource>, offering `subprotocol` unless it is empty. Connecting goes on
   // in the background: see wait_open.
-  WsTestClient(ClientEndpoint& endpoint, const std::string& host, std::uint16_t port,
+  WsClient(ClientEndpoint& endpoint, const std::string& host, std::uint16_t port,
                const std::string& subprotocol = "drape.1", const std::string& resource = "/ws");
-  ~WsTestClient();  // closes cleanly (1000) if open, waiting up to 2 s for the server's answer
-  WsTestClient(const WsTestClient&) = delete;
-  WsTestClient& operator=(const WsTestClient&) = delete;
+  ~WsClient();  // closes cleanly (1000) if open, waiting up to 2 s for the server's answer
+  WsClient(const WsClient&) = delete;
+  WsClient& operator=(const WsClient&) = delete;
 
   // True once the WebSocket handshake has completed, even if the server has closed the
   // connection since (as it does at once on a protocol version mismatch); false on a timeout or
@@ -125,21 +125,4 @@ class WsTestClient {
   std::shared_ptr<State> m_state;  // shared with the handlers on the io thread
 };
 
-// A client that completes the WebSocket handshake on a raw TCP socket (offering drape.1) with a
-// small receive buffer (SO_RCVBUF 4 KiB, set before connect) and then never reads again, so that
-// the server's sends back up. The handshake (up to 5 s) happens in the constructor.
-class StalledClient {
- public:
-  StalledClient(const std::string& host, std::uint16_t port);
-  ~StalledClient();  // closes the socket
-  StalledClient(const StalledClient&) = delete;
-  StalledClient& operator=(const StalledClient&) = delete;
-
-  bool handshake_ok() const;  // true if the server answered 101
-
- private:
-  int m_fd = -1;
-  bool m_ok = false;
-};
-
-}  // namespace drape::testing
+}  // namespace drape::net

@@ -1,9 +1,4 @@
-#include "ws_test_client.hpp"
-
-#include <netdb.h>
-#include <sys/socket.h>
-#include <sys/time.h>
-#include <unistd.h>
+#include "ws_client.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -17,7 +12,7 @@
 #include <websocketpp/client.hpp>
 #include <websocketpp/config/asio_no_tls_client.hpp>
 
-namespace drape::testing {
+namespace drape::net {
 namespace {
 
 using Client = websocketpp::client<websocketpp::config::asio_client>;
@@ -32,10 +27,6 @@ constexpr std::chrono::seconds kTerminateWait{1};     // and then for a dropped 
 constexpr std::chrono::seconds kEndpointStopWait{2};  // how long ~ClientEndpoint lets connections finish
 constexpr std::uint64_t kFirstRequestId = 1u << 20;
 constexpr int kCloseAbnormal = 1006;
-
-constexpr int kStalledReceiveBuffer = 4096;      // bytes (SO_RCVBUF; Linux doubles it)
-constexpr int kStalledTimeout = 5;               // s, for connect, the request and the response
-constexpr std::size_t kMaxResponseHead = 16384;  // bytes of the handshake response read at most
 
 template <typename T>
 T get(const char* in, std::size_t offset) {
@@ -73,7 +64,7 @@ void guarded(const char* what, F&& f) {
   try {
     f();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "ws_test_client: %s: %s\n", what, e.what());
+    std::fprintf(stderr, "ws_client: %s: %s\n", what, e.what());
   }
 }
 
@@ -99,7 +90,7 @@ struct ClientEndpoint::Impl {
         client.run();
         break;
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "ws_test_client: io thread: %s\n", e.what());
+        std::fprintf(stderr, "ws_client: io thread: %s\n", e.what());
       }
     }
     {
@@ -141,9 +132,9 @@ ClientEndpoint::~ClientEndpoint() {
   m.thread.join();
 }
 
-// --- WsTestClient ---
+// --- WsClient ---
 
-struct WsTestClient::State {
+struct WsClient::State {
   struct Entry {
     std::uint64_t seq = 0;  // arrival order
     Received message;
@@ -305,7 +296,7 @@ struct WsTestClient::State {
   }
 };
 
-WsTestClient::WsTestClient(ClientEndpoint& endpoint, const std::string& host, std::uint16_t port,
+WsClient::WsClient(ClientEndpoint& endpoint, const std::string& host, std::uint16_t port,
                            const std::string& subprotocol, const std::string& resource)
     : m_endpoint(*endpoint.m_impl), m_state(std::make_shared<State>()) {
   const std::string uri = "ws://" + host + ":" + std::to_string(port) + resource;
@@ -315,7 +306,7 @@ WsTestClient::WsTestClient(ClientEndpoint& endpoint, const std::string& host, st
   });
 }
 
-WsTestClient::~WsTestClient() {
+WsClient::~WsClient() {
   on_frame(nullptr);
   if (wait_closed(std::chrono::milliseconds(0))) return;
   close();
@@ -329,14 +320,14 @@ WsTestClient::~WsTestClient() {
   wait_closed(kTerminateWait);
 }
 
-bool WsTestClient::wait_open(std::chrono::milliseconds timeout) {
+bool WsClient::wait_open(std::chrono::milliseconds timeout) {
   State& s = *m_state;
   std::unique_lock<std::mutex> lock(s.mutex);
   s.cv.wait_for(lock, timeout, [&s] { return s.opened || s.phase == State::Phase::closed; });
   return s.opened;
 }
 
-void WsTestClient::post_send(bool binary, std::string payload) {
+void WsClient::post_send(bool binary, std::string payload) {
   ClientEndpoint::Impl* impl = &m_endpoint;
   const Opcode op = binary ? Opcode::binary : Opcode::text;
   m_endpoint.post([impl, state = m_state, op, payload = std::move(payload)]() mutable {
@@ -356,15 +347,15 @@ void WsTestClient::post_send(bool binary, std::string payload) {
   });
 }
 
-void WsTestClient::send_text(std::string text) { post_send(false, std::move(text)); }
-void WsTestClient::send_binary(std::string bytes) { post_send(true, std::move(bytes)); }
+void WsClient::send_text(std::string text) { post_send(false, std::move(text)); }
+void WsClient::send_binary(std::string bytes) { post_send(true, std::move(bytes)); }
 
-void WsTestClient::set_keep_frames(bool keep) {
+void WsClient::set_keep_frames(bool keep) {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   m_state->keep_frames = keep;
 }
 
-std::optional<Received> WsTestClient::wait_for(const std::function<bool(const Received&)>& pred,
+std::optional<Received> WsClient::wait_for(const std::function<bool(const Received&)>& pred,
                                                std::chrono::milliseconds timeout) {
   std::optional<State::Entry> entry =
       m_state->wait([&pred](const State::Entry& e) { return !pred || pred(e.message); }, timeout);
@@ -372,7 +363,7 @@ std::optional<Received> WsTestClient::wait_for(const std::function<bool(const Re
   return std::move(entry->message);
 }
 
-std::optional<nlohmann::json> WsTestClient::wait_json(const std::string& type, std::chrono::milliseconds timeout,
+std::optional<nlohmann::json> WsClient::wait_json(const std::string& type, std::chrono::milliseconds timeout,
                                                       const std::function<bool(const nlohmann::json&)>& pred) {
   const std::string quoted = json(type).dump();  // a message of that type holds this text
   auto match = [&](State::Entry& e) {
@@ -392,7 +383,7 @@ std::optional<nlohmann::json> WsTestClient::wait_json(const std::string& type, s
   return std::move(entry->parsed);
 }
 
-std::optional<nlohmann::json> WsTestClient::request(nlohmann::json command, std::chrono::milliseconds timeout) {
+std::optional<nlohmann::json> WsClient::request(nlohmann::json command, std::chrono::milliseconds timeout) {
   const std::uint64_t id = m_state->next_id++;
   command["id"] = id;
   send_text(command.dump());
@@ -402,7 +393,7 @@ std::optional<nlohmann::json> WsTestClient::request(nlohmann::json command, std:
   });
 }
 
-std::optional<protocol::DecodedFrame> WsTestClient::wait_frame(
+std::optional<protocol::DecodedFrame> WsClient::wait_frame(
     std::chrono::milliseconds timeout, const std::function<bool(const protocol::DecodedFrame&)>& pred) {
   std::optional<protocol::DecodedFrame> decoded;
   auto match = [&](const State::Entry& e) {
@@ -416,7 +407,7 @@ std::optional<protocol::DecodedFrame> WsTestClient::wait_frame(
   return decoded;
 }
 
-std::vector<Received> WsTestClient::take_all() {
+std::vector<Received> WsClient::take_all() {
   std::vector<Received> all;
   std::lock_guard<std::mutex> lock(m_state->mutex);
   all.reserve(m_state->kept.size());
@@ -425,14 +416,14 @@ std::vector<Received> WsTestClient::take_all() {
   return all;
 }
 
-std::optional<CloseInfo> WsTestClient::wait_closed(std::chrono::milliseconds timeout) {
+std::optional<CloseInfo> WsClient::wait_closed(std::chrono::milliseconds timeout) {
   State& s = *m_state;
   std::unique_lock<std::mutex> lock(s.mutex);
   if (!s.cv.wait_for(lock, timeout, [&s] { return s.phase == State::Phase::closed; })) return std::nullopt;
   return s.close_info;
 }
 
-void WsTestClient::close(int code, const std::string& reason) {
+void WsClient::close(int code, const std::string& reason) {
   ClientEndpoint::Impl* impl = &m_endpoint;
   m_endpoint.post([impl, state = m_state, code, reason] {
     guarded("close", [&] {
@@ -448,103 +439,44 @@ void WsTestClient::close(int code, const std::string& reason) {
   });
 }
 
-bool WsTestClient::is_open() const {
+bool WsClient::is_open() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->phase == State::Phase::open;
 }
 
-int WsTestClient::http_status() const {
+int WsClient::http_status() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->http_status;
 }
 
-std::uint64_t WsTestClient::frames_received() const {
+std::uint64_t WsClient::frames_received() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->frames;
 }
 
-std::uint64_t WsTestClient::bytes_received() const {
+std::uint64_t WsClient::bytes_received() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->bytes;
 }
 
-std::uint64_t WsTestClient::texts_received() const {
+std::uint64_t WsClient::texts_received() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->texts;
 }
 
-protocol::FrameHeader WsTestClient::last_frame_header() const {
+protocol::FrameHeader WsClient::last_frame_header() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->last_header;
 }
 
-Clock::time_point WsTestClient::last_frame_time() const {
+Clock::time_point WsClient::last_frame_time() const {
   std::lock_guard<std::mutex> lock(m_state->mutex);
   return m_state->last_frame_time;
 }
 
-void WsTestClient::on_frame(FrameHook hook) {
+void WsClient::on_frame(FrameHook hook) {
   std::lock_guard<std::mutex> lock(m_state->hook_mutex);
   m_state->hook.swap(hook);
 }
 
-// --- StalledClient ---
-
-namespace {
-
-bool send_all(int fd, const std::string& data) {
-  std::size_t sent = 0;
-  while (sent < data.size()) {
-    const ssize_t n = ::send(fd, data.data() + sent, data.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) return false;
-    sent += static_cast<std::size_t>(n);
-  }
-  return true;
-}
-
-}  // namespace
-
-StalledClient::StalledClient(const std::string& host, std::uint16_t port) {
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* found = nullptr;
-  if (::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found) != 0) return;
-  for (addrinfo* a = found; a != nullptr && m_fd < 0; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-    if (fd < 0) continue;
-    // The receive buffer must be set before connect: the window scale is agreed in the handshake.
-    const int buffer = kStalledReceiveBuffer;
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
-    const timeval timeout{kStalledTimeout, 0};
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-    ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
-    if (::connect(fd, a->ai_addr, a->ai_addrlen) == 0)
-      m_fd = fd;
-    else
-      ::close(fd);
-  }
-  ::freeaddrinfo(found);
-  if (m_fd < 0) return;
-  const std::string request = "GET /ws HTTP/1.1\r\nHost: " + host + ":" + std::to_string(port) +
-                              "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                              "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
-                              "Sec-WebSocket-Protocol: drape.1\r\n\r\n";
-  if (!send_all(m_fd, request)) return;
-  // Read the response head a byte at a time, so that nothing after it is consumed.
-  std::string head;
-  while (head.size() < kMaxResponseHead && (head.size() < 4 || head.compare(head.size() - 4, 4, "\r\n\r\n") != 0)) {
-    char c = 0;
-    if (::recv(m_fd, &c, 1, 0) != 1) return;
-    head.push_back(c);
-  }
-  m_ok = head.rfind("HTTP/1.1 101", 0) == 0;
-}
-
-StalledClient::~StalledClient() {
-  if (m_fd >= 0) ::close(m_fd);
-}
-
-bool StalledClient::handshake_ok() const { return m_ok; }
-
-}  // namespace drape::testing
+}  // namespace drape::net
