@@ -23,6 +23,30 @@ TEST(Stability, AmplificationReproducesTextbookLimits) {
   EXPECT_LE(amplification(Method::explicit_euler, w, 10.0, 0.99 * 10.0 / (w * w)), 1.0);
 }
 
+// A small step of a slow, damped mode is a matrix close to the identity; its eigenvalues must
+// come out below 1 to the last digits, not 1 + 1e-8 (which once cut an estimate 300-fold).
+TEST(Stability, SmallStepsOfADecayingModeDoNotGrow) {
+  for (Method m : {Method::symplectic_euler, Method::rk4, Method::dopri5}) {
+    for (double h = 1e-10; h < 1.0; h *= 1.1) {
+      ASSERT_LE(amplification(m, 3.2e-3, 0.25, h), 1.0) << method_name(m) << " h = " << h;
+    }
+  }
+}
+
+// The out-of-plane mode under a strain of 1e-15 is as good as no tension: the estimate does not
+// jump.
+TEST(Stability, EstimateIsContinuousInStrain) {
+  ClothSpec spec = scenes::hanging_cloth(8);
+  spec.forces.wind = {WindModel::aerodynamic, {0, 0, 1}, 5e-4};
+  const ClothModel m = make_cloth_model(spec);
+  for (Method method : {Method::symplectic_euler, Method::rk4, Method::dopri5}) {
+    const double relaxed = estimate_stability(m, method, 0.0).stable_dt;
+    for (double strain : {1e-15, 1e-9}) {
+      EXPECT_NEAR(estimate_stability(m, method, strain).stable_dt / relaxed, 1.0, 1e-6) << method_name(method);
+    }
+  }
+}
+
 TEST(Stability, EstimateMatchesTheoryForUndampedSprings) {
   ClothModel m = make_cloth_model(scenes::swinging_cloth(16, 1e3, 1e-3, 0.0));
   const StabilityEstimate rk4 = estimate_stability(m, Method::rk4);

@@ -30,19 +30,27 @@ struct Mat2 {
 constexpr int kThetaSamples = 33;              // per axis over [0, pi]
 constexpr double kStableRadius = 1.0 + 1e-12;  // |eigenvalue| allowed for rounding
 
-double spectral_radius(const Mat2& m) {
-  const double half_trace = 0.5 * (m.a + m.d);
-  const double det = m.a * m.d - m.b * m.c;
-  const double disc = half_trace * half_trace - det;
-  if (disc < 0.0) return std::sqrt(det);  // complex pair: |lambda|^2 = det
+// Spectral radius of I + n, from the eigenvalues mu of n: one step of a small h is close to the
+// identity, and forming its eigenvalues directly (from a trace and determinant near 1) would
+// lose half the digits, enough to call a decaying mode growing (|1 + mu| = 1 + 1e-8 at
+// h = 1e-9 s). disc = ((a - d) / 2)^2 + b c is the discriminant without that cancellation.
+double radius_of_identity_plus(const Mat2& n) {
+  const double half_trace = 0.5 * (n.a + n.d);
+  const double half_difference = 0.5 * (n.a - n.d);
+  const double disc = half_difference * half_difference + n.b * n.c;
+  if (disc < 0.0) {  // mu = half_trace +- i sqrt(-disc): |1 + mu|^2 = (1 + half_trace)^2 - disc
+    const double real = 1.0 + half_trace;
+    return std::sqrt(real * real - disc);
+  }
   const double root = std::sqrt(disc);
-  return std::max(std::abs(half_trace + root), std::abs(half_trace - root));
+  return std::max(std::abs(1.0 + half_trace + root), std::abs(1.0 + half_trace - root));
 }
 
-// sum_{k=0}^{n} z^k / k! + extra * z^(n+1) for the 2x2 matrix z = hA.
-Mat2 taylor(const Mat2& z, int n, double extra) {
+// sum_{k=1}^{n} z^k / k! + extra * z^(n+1) for the 2x2 matrix z = hA: a Taylor stability
+// function less its identity term.
+Mat2 taylor_less_identity(const Mat2& z, int n, double extra) {
   Mat2 power = Mat2::identity();  // z^k
-  Mat2 sum = Mat2::identity();
+  Mat2 sum{0.0, 0.0, 0.0, 0.0};
   double factorial = 1.0;
   for (int k = 1; k <= n; ++k) {
     power = power * z;
@@ -100,19 +108,19 @@ double amplification(Method method, double omega, double gamma, double h) {
   const Mat2 hz = {0.0, h, -h * w2, -h * gamma};  // h A, with d/dt (x, v) = A (x, v)
   switch (method) {
     case Method::explicit_euler:
-      return spectral_radius(Mat2::identity() + hz);
+      return radius_of_identity_plus(hz);
     case Method::symplectic_euler:
     case Method::velocity_verlet: {
       // Velocity Verlet reusing the last step's acceleration is leapfrog: on the state
       // (x, u = v_half of the previous step) it is exactly symplectic Euler, damping included:
       // v' = (1 - h gamma) v - h w2 x, x' = x + h v'.
-      return spectral_radius({1.0 - h * h * w2, h * (1.0 - h * gamma), -h * w2, 1.0 - h * gamma});
+      return radius_of_identity_plus({-h * h * w2, h * (1.0 - h * gamma), -h * w2, -h * gamma});
     }
     case Method::rk4:
-      return spectral_radius(taylor(hz, 4, 0.0));
+      return radius_of_identity_plus(taylor_less_identity(hz, 4, 0.0));
     case Method::dopri5:
       // Stability function of the 5th-order Dormand-Prince solution: sum_{k<=5} z^k/k! + z^6/600.
-      return spectral_radius(taylor(hz, 5, 1.0 / 600.0));
+      return radius_of_identity_plus(taylor_less_identity(hz, 5, 1.0 / 600.0));
   }
   return 0.0;
 }
