@@ -72,7 +72,7 @@ const Golden kGolden[] = {
     {Method::rk4, 0xea815081ff2f4045ull},
     {Method::velocity_verlet, 0xcb00e468ef5c1f1eull},
     {Method::symplectic_euler, 0x72d92ac96640b317ull},
-    {Method::dopri5, 0x7051399279535ba3ull},
+    {Method::dopri5, 0xcdbdf254fa30a85dull},
 };
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {

@@ -96,6 +96,55 @@ TEST(Stability, Rk4IsStableBelowTheEstimateAndCaughtAboveTheLimit) {
   EXPECT_FALSE(stays_stable(1.5 * lo));
 }
 
+// A free, undamped 16 x 16 cloth with shear springs 1000 times softer than the others, without
+// gravity, put at rest in a sheared shape: particle (i, j) at i a u + j a w, where w makes the
+// angle `angle` with u (pi / 2 at rest). Structural and flex springs keep their rest lengths,
+// but at 30 degrees the two directions nearly coincide, and the lattice's highest frequency
+// rises by about sqrt(1 + cos 30) = 1.37 over the rest lattice's.
+ClothId add_sheared_cloth(Simulation& sim, double angle) {
+  ClothSpec spec = scenes::swinging_cloth(16, 1e3, 1e-3, 0.0);
+  spec.material.shear.stiffness = 1.0;
+  spec.pins = PinPreset::none;
+  spec.forces.gravity = Vec3::Zero();
+  sim.set_sleep(SleepSettings{false});
+  const ClothId id = sim.add_cloth(spec);
+  const double a = spec.width / (spec.nx - 1);  // m, the lattice spacing
+  Field3 x(spec.nx * spec.ny, 3);
+  for (int j = 0; j < spec.ny; ++j) {
+    for (int i = 0; i < spec.nx; ++i) {
+      // a small out-of-plane ripple, so that every mode is present
+      x.row(j * spec.nx + i) << a * (i + j * std::cos(angle)), a * j * std::sin(angle), 1e-4 * std::sin(7.0 * i + 3.0 * j);
+    }
+  }
+  sim.set_state(id, x, Field3::Zero(x.rows(), 3));
+  return id;
+}
+
+TEST(Stability, EstimateFollowsSpringsFoldedOntoOneDirection) {
+  Simulation flat, sheared;
+  const double rest = flat.stability(add_sheared_cloth(flat, kPi / 2)).stable_dt;
+  const ClothId id = add_sheared_cloth(sheared, kPi / 6);
+  EXPECT_LT(sheared.stability(id).stable_dt, rest / 1.3);
+  EXPECT_GT(sheared.stability(id).stable_dt, rest / 1.6);
+
+  // RK4 at 95 % of the rest lattice's limit blows up on the sheared cloth; the auto step, which
+  // follows the shape, keeps its energy (it starts as the ripple's elastic energy).
+  const auto energy_growth = [](Simulation& sim, ClothId cloth) {
+    const double start = sim.energy(cloth).total();
+    for (int frame = 0; frame < 20 && !sim.health(cloth).diverged; ++frame) sim.advance(0.01);
+    return sim.health(cloth).diverged ? INFINITY : sim.energy(cloth).total() / start;
+  };
+  Simulation fixed;
+  const ClothId fixed_id = add_sheared_cloth(fixed, kPi / 6);
+  Stepping stepping;
+  stepping.auto_dt = false;
+  stepping.dt = 0.95 * rest;
+  fixed.set_health_limits(HealthLimits::unlimited());
+  fixed.set_stepping(stepping);
+  EXPECT_GT(energy_growth(fixed, fixed_id), 10.0);
+  EXPECT_NEAR(energy_growth(sheared, id), 1.0, 0.01);
+}
+
 TEST(Stability, AutoModePicksSubstepsUnderTheBound) {
   Simulation sim;
   const ClothId id = sim.add_cloth(scenes::hanging_cloth(16));

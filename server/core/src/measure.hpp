@@ -8,6 +8,7 @@
 #include "drape/core/cloth.hpp"
 #include "drape/core/obstacle.hpp"
 #include "drape/core/simulation.hpp"
+#include "stepper.hpp"
 
 namespace drape::detail {
 
@@ -69,6 +70,115 @@ inline double max_structural_strain(const ClothModel& m, const Field3& x, int ro
     }
   }
   return finite ? worst : std::numeric_limits<double>::quiet_NaN();
+}
+
+// An upper bound on the largest eigenvalue of the symmetric positive semidefinite 3x3 matrix
+// [[a, d, e], [d, b, f], [e, f, c]], within 2 %, without trigonometry. It starts from the
+// smaller of two upper bounds: Gershgorin's largest absolute row sum (exact for a matrix
+// aligned with the axes, as a flat lattice at rest often is) and Wolkowicz-Styan's
+// mean + sqrt(2) * deviation (exact for rank one, at most 4/3 of the eigenvalue for rank two).
+// Newton's method on the characteristic polynomial p(l) = l^3 - t l^2 + s l - det then steps
+// down from above, where p is convex and increasing, so every iterate stays an upper bound: it
+// converges quadratically on a simple root and halves the excess on the double root of a flat
+// lattice, so four steps take 4/3 to 1.02. A fixed count and a guarded update, so that the loop
+// over particles vectorises.
+inline double largest_eigenvalue_bound(double a, double b, double c, double d, double e, double f) {
+  const double t = a + b + c;                                      // trace
+  const double s = a * b + b * c + c * a - d * d - e * e - f * f;  // sum of the principal 2x2 minors
+  const double det = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e);
+  const double mean = t / 3.0;
+  const double square_trace = a * a + b * b + c * c + 2.0 * (d * d + e * e + f * f);  // trace of A^2
+  const double styan = mean + std::sqrt(2.0 * std::max(0.0, square_trace / 3.0 - mean * mean));
+  const double gershgorin = std::max({a + std::abs(d) + std::abs(e), b + std::abs(d) + std::abs(f),
+                                      c + std::abs(e) + std::abs(f)});
+  double l = std::min(styan, gershgorin);
+#pragma GCC unroll 4
+  for (int it = 0; it < 4; ++it) {
+    const double p = ((l - t) * l + s) * l - det;
+    const double slope = (3.0 * l - 2.0 * t) * l + s;
+    const double newton = p / (slope > 0.0 ? slope : 1.0);  // computed always, so that nothing branches
+    l -= p > 0.0 && slope > 0.0 ? newton : 0.0;  // on the root, or at an isotropic flat start: stay
+  }
+  return l;
+}
+
+// How the springs meeting at a particle combine: the largest over the free particles of rows
+// [row_begin, row_end) of the largest eigenvalue (bounded above within a few percent) of
+//   sum_s k_s e_s e_s^T  (N/m)   and   sum_s c_s e_s e_s^T  (N s/m),
+// e_s the unit direction of each spring s at the particle, in the shape x. On a flat lattice the
+// structural springs are orthogonal and these are 2 k; when shear folds the two directions onto
+// one they reach 4 k: the lattice is stiffer, and damps faster, than its rest shape (see
+// Alignment in stability.hpp). Pinned particles do not count: their motion is prescribed, and
+// the stiffness matrix of the free ones is bounded by twice the largest load of a free particle.
+// Every spring is visited from both ends, so rows are independent; a row is taken in chunks of
+// kLoadChunk particles whose sums stay in cache.
+struct SpringLoad {
+  double stiffness = 0.0;  // N/m
+  double damping = 0.0;    // N s/m
+};
+constexpr int kLoadChunk = 64;
+inline SpringLoad max_spring_load(const ClothModel& m, const Field3& x, const FreeSpans& free, int row_begin = 0,
+                                  int row_end = -1) {
+  if (row_end < 0) row_end = m.ny;
+  const int nx = m.nx;
+  const double* px = x.col(0).data();
+  const double* py = x.col(1).data();
+  const double* pz = x.col(2).data();
+  SpringLoad most;
+  for (int j = row_begin; j < row_end; ++j) {
+    for (int i0 = 0; i0 < nx; i0 += kLoadChunk) {
+      const int i1 = std::min(nx, i0 + kLoadChunk);
+      double k[6][kLoadChunk] = {}, c[6][kLoadChunk] = {};  // xx yy zz xy xz yz, of particles i0 + n
+      for (const SpringFamily& fam : m.springs) {
+        for (int side = -1; side <= 1; side += 2) {
+          const int di = side * fam.di, jq = j + side * fam.dj;
+          if (jq < 0 || jq >= m.ny) continue;
+          const int lo = std::max(i0, -di), hi = std::min(i1, nx - di);  // i and i + di in the row
+          const double* __restrict xp = px + static_cast<long>(j) * nx;
+          const double* __restrict yp = py + static_cast<long>(j) * nx;
+          const double* __restrict zp = pz + static_cast<long>(j) * nx;
+          const double* __restrict xq = px + static_cast<long>(jq) * nx + di;
+          const double* __restrict yq = py + static_cast<long>(jq) * nx + di;
+          const double* __restrict zq = pz + static_cast<long>(jq) * nx + di;
+          const double kf = fam.stiffness, cf = fam.damping;
+          for (int i = lo; i < hi; ++i) {
+            const double dx = xq[i] - xp[i], dy = yq[i] - yp[i], dz = zq[i] - zp[i];
+            const double length2 = dx * dx + dy * dy + dz * dz;
+            const double w = length2 > 0.0 ? 1.0 / length2 : 0.0;  // e e^T = d d^T / |d|^2; none for |d| = 0
+            const double outer[6] = {dx * dx * w, dy * dy * w, dz * dz * w, dx * dy * w, dx * dz * w, dy * dz * w};
+            for (int r = 0; r < 6; ++r) {
+              k[r][i - i0] += kf * outer[r];
+              c[r][i - i0] += cf * outer[r];
+            }
+          }
+        }
+      }
+      double k_top[kLoadChunk], c_top[kLoadChunk];  // the bounds, in a loop of its own that vectorises
+      for (int n = 0; n < i1 - i0; ++n) {
+        k_top[n] = largest_eigenvalue_bound(k[0][n], k[1][n], k[2][n], k[3][n], k[4][n], k[5][n]);
+        c_top[n] = largest_eigenvalue_bound(c[0][n], c[1][n], c[2][n], c[3][n], c[4][n], c[5][n]);
+      }
+      free.for_row(j, [&](int lo, int hi) {
+        for (int i = std::max(lo, i0); i < std::min(hi, i1); ++i) {
+          most.stiffness = std::max(most.stiffness, k_top[i - i0]);
+          most.damping = std::max(most.damping, c_top[i - i0]);
+        }
+      });
+    }
+  }
+  return most;
+}
+
+// The lattice of the model in its rest shape: particle (i, j) at (i cell_u, j cell_v, 0), m.
+inline Field3 rest_lattice(const ClothModel& m) {
+  Field3 x = Field3::Zero(m.particle_count(), 3);
+  for (int j = 0; j < m.ny; ++j) {
+    for (int i = 0; i < m.nx; ++i) {
+      x(m.index(i, j), 0) = i * m.cell_u;
+      x(m.index(i, j), 1) = j * m.cell_v;
+    }
+  }
+  return x;
 }
 
 inline Aabb bounds(const Field3& x) {

@@ -14,6 +14,11 @@ namespace drape {
 namespace {
 
 // Per-band results of the pass that follows every step.
+// How far the springs' alignment (see Alignment) may grow before the estimate follows it: up
+// to 25 % is left to the safety factor of the auto step (0.8 by default), which it costs at
+// most sqrt(1.25) = 1.12 in frequency and 1.25 in damping rate.
+constexpr double kAlignmentTolerance = 1.25;
+
 struct BandResult {
   double max_speed2 = 0.0;  // m^2/s^2, largest squared speed in the band
   bool finite = true;
@@ -21,6 +26,7 @@ struct BandResult {
   std::uint64_t contacts = 0;
   Aabb box;
   double strain = 0.0;  // largest structural strain of the band's rows (per frame)
+  detail::SpringLoad load;  // largest spring load of the band's particles (per frame, auto step only)
 };
 
 std::string format_reason(const char* what, double value, const char* unit, double limit) {
@@ -40,6 +46,8 @@ struct ClothData {
   ClothHealth health;
   StabilityEstimate stability;
   double stability_strain = 0.0;  // the strain the estimate assumed
+  Alignment stability_alignment;  // and the alignment
+  detail::SpringLoad rest_load;   // max_spring_load of the rest lattice
   bool asleep = false;
   double calm_time = 0.0;      // s the cloth has been below the sleep speed
   double max_speed = 0.0;      // m/s after the last step
@@ -115,10 +123,22 @@ struct Simulation::World {
     reallocate(e);
     d.stability_strain = detail::max_structural_strain(d.model, d.x);
     if (!std::isfinite(d.stability_strain)) d.stability_strain = 0.0;
-    d.stability = estimate_stability(d.model, stepping.method, d.stability_strain);
+    d.rest_load = detail::max_spring_load(d.model, detail::rest_lattice(d.model), e.spans);
+    d.stability_alignment = alignment(d, detail::max_spring_load(d.model, d.x, e.spans));
+    d.stability = estimate_stability(d.model, stepping.method, d.stability_strain, d.stability_alignment);
     d.dopri_h = 0.0;
     e.ws.invalidate();
     wake(e);
+  }
+
+  // The cloth's spring load in its current shape against its rest lattice's. Ratios up to
+  // kAlignmentTolerance count as 1, as do non-finite ones.
+  static Alignment alignment(const ClothData& d, const detail::SpringLoad& load) {
+    const auto ratio = [](double now, double rest) {
+      const double r = now / rest;
+      return rest > 0.0 && std::isfinite(r) && r > kAlignmentTolerance ? r : 1.0;
+    };
+    return {ratio(load.stiffness, d.rest_load.stiffness), ratio(load.damping, d.rest_load.damping)};
   }
 
   static void wake(ClothEntry& e) {
@@ -365,6 +385,7 @@ struct Simulation::World {
     auto strain_rows = [&](int t) {
       const auto [r0, r1] = detail::band_rows(t, bands, d.model.ny);
       e.bands[t].strain = detail::max_structural_strain(d.model, d.x, r0, r1);
+      if (stepping.auto_dt) e.bands[t].load = detail::max_spring_load(d.model, d.x, e.spans, r0, r1);
     };
     parallel_for(executor, bands, strain_rows);
     double strain = 0.0;
@@ -382,10 +403,23 @@ struct Simulation::World {
         return diverge(d, duration, format_reason("energy growth", growth * 100.0, " %", limits.energy_growth * 100.0));
       }
     }
-    // In auto mode keep the estimate honest as tension builds up.
-    if (stepping.auto_dt && strain > 1.1 * d.stability_strain + 1e-6) {
-      d.stability_strain = strain;
-      d.stability = estimate_stability(d.model, stepping.method, strain);
+    // In auto mode keep the estimate honest as tension builds up and as the springs align: it
+    // only ever grows more cautious, until the next rebuild.
+    if (stepping.auto_dt) {
+      detail::SpringLoad load;
+      for (const BandResult& b : e.bands) {
+        load.stiffness = std::max(load.stiffness, b.load.stiffness);
+        load.damping = std::max(load.damping, b.load.damping);
+      }
+      const Alignment now = alignment(d, load);
+      Alignment& used = d.stability_alignment;
+      const bool aligned =
+          now.stiffness > kAlignmentTolerance * used.stiffness || now.damping > kAlignmentTolerance * used.damping;
+      if (strain > 1.1 * d.stability_strain + 1e-6 || aligned) {
+        d.stability_strain = std::max(strain, d.stability_strain);
+        used = {std::max(now.stiffness, used.stiffness), std::max(now.damping, used.damping)};
+        d.stability = estimate_stability(d.model, stepping.method, d.stability_strain, used);
+      }
     }
     return true;
   }

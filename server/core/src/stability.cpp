@@ -125,7 +125,7 @@ double amplification(Method method, double omega, double gamma, double h) {
   return 0.0;
 }
 
-StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain) {
+StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain, Alignment alignment) {
   const double tension = std::max(0.0, strain) / (1.0 + std::max(0.0, strain));  // 1 - L0 / L
   // Damping common to every mode: global damping and viscous wind. The aerodynamic wind damps
   // motion along the normal only, by at most c_a * (area per particle): it is credited to the
@@ -153,8 +153,8 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
         const double nx = f.di * model.cell_u / f.rest_length;
         const double ny = f.dj * model.cell_v / f.rest_length;
         const double phase = 2.0 * (1.0 - std::cos(tx * f.di + ty * f.dj));
-        const double k = f.stiffness * phase;
-        const double c = f.damping * phase;
+        const double k = f.stiffness * phase * alignment.stiffness;
+        const double c = f.damping * phase * alignment.damping;
         // k (n n^T + tension (I - n n^T)) = k ((1 - tension) n n^T + tension I)
         kxx += k * ((1.0 - tension) * nx * nx + tension);
         kxy += k * (1.0 - tension) * nx * ny;

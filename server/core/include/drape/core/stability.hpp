@@ -23,9 +23,26 @@ struct StabilityEstimate {
   double stable_dt = 0.0;  // s, 0 if the method is unstable for every step (explicit Euler, undamped)
 };
 
+// How much stiffer, and faster damped, a deformed cloth is than its rest lattice: with e_s the
+// unit direction of each spring s at a particle, the largest eigenvalue over particles of
+// sum_s k_s e_s e_s^T in the current shape over the same in the rest shape (`stiffness`), and
+// likewise with the damping coefficients c_s (`damping`); at least 1. The rest-lattice analysis
+// above assumes the structural springs at a particle orthogonal; a shear that folds them onto
+// one direction (easy when shear springs are far softer than structural ones) doubles both,
+// and a step stable at rest is then unstable. The stiffness matrix is a matrix-weighted graph
+// Laplacian, so lambda_max(K) <= 2 max_i lambda_max(sum_s k_s e_s e_s^T) (equality for a flat
+// lattice of structural springs), and likewise for the damping matrix: the ratios measure how
+// far a shape can raise the top of the spectrum above the rest lattice's. The estimate scales
+// every spring's k and c by them.
+struct Alignment {
+  double stiffness = 1.0;
+  double damping = 1.0;
+};
+
 // strain: the largest current spring strain (L - L0) / L0 >= 0, which adds the tension
-// (geometric) stiffness k * strain / (1 + strain) across each spring.
-StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain = 0.0);
+// (geometric) stiffness k * strain / (1 + strain) across each spring; alignment: see above.
+StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain = 0.0,
+                                     Alignment alignment = {});
 
 // The highest normal mode of the finite cloth at rest, exactly: from the dense stiffness matrix
 // K = -m da/dx (3n x 3n, built by central differences of the force function), its largest
