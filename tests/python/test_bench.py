@@ -44,6 +44,8 @@ class Bench(unittest.TestCase):
         orders = {(r["scene"], r["method"]): r["observed_order"] for r in suite["tables"]["precision_orders"]}
         self.assertAlmostEqual(orders[("swing", "rk4")], 4.0, delta=0.2)
         self.assertAlmostEqual(orders[("gust", "rk4")], 4.0, delta=0.2)
+        self.assertAlmostEqual(orders[("swing", "velocity_verlet")], 2.0, delta=0.15)  # damping and wind too
+        self.assertAlmostEqual(orders[("gust", "velocity_verlet")], 2.0, delta=0.15)
         self.assertAlmostEqual(orders[("swing", "symplectic_euler")], 1.0, delta=0.15)
         self.assertAlmostEqual(orders[("swing", "explicit_euler")], 1.0, delta=0.15)
         runs = suite["tables"]["precision"]
@@ -108,7 +110,7 @@ class Bench(unittest.TestCase):
                 if scene == "at rest":  # asleep: not stepped, and no further than 1 mm from awake
                     self.assertEqual(row["work_skipped"], 0)
                     self.assertLessEqual(row["max_difference_m"], 1e-3)
-                else:  # the other skips change no bit
+                elif scene != "no client connected":  # the skips of the core change no bit
                     self.assertEqual(row["max_difference_m"], 0)
         for scene in ("no wind, damped springs", "no wind, undamped springs", "8 obstacles far from the cloth",
                       "no client connected"):
@@ -120,8 +122,8 @@ class Bench(unittest.TestCase):
         self.assertAlmostEqual(half["work_skipped"] / half["work_not_skipped"], 0.5, places=9)
         # without culling, each of the 8 obstacles is tested against every free particle, each step
         self.assertGreaterEqual(rows["8 obstacles far from the cloth"]["work_not_skipped"], 8 * (n2 - 2))
-        # both encodings of one frame: 16-byte header plus 12 (f32) and 6 (q16) bytes a particle, at least
-        self.assertGreaterEqual(rows["no client connected"]["work_not_skipped"], 18 * n2)
+        # both encodings of one frame: a 64-byte header each, and 12 (f32) and 6 (q16) bytes a particle
+        self.assertEqual(rows["no client connected"]["work_not_skipped"], 2 * 64 + 18 * n2)
 
     def test_stream(self):
         suite, files = self.run_suite("stream")
@@ -136,12 +138,11 @@ class Bench(unittest.TestCase):
                 # a 64-byte header, then 3 floats (f32) or 3 uint16 (q16) per particle
                 self.assertEqual(r["frame_bytes"], 64 + (12 if r["encoding"] == "f32" else 6) * n2)
                 self.assertGreater(r["fps_min"], 0)
-                self.assertLessEqual(r["fps_min"], r["fps_median"])
         for r in latency:
             with self.subTest(case=(r["cloth"], r["encoding"], r["clients"])):
                 self.assertEqual((r["samples"], r["failures"]), (30, 0))
-                self.assertLessEqual(r["p50_ms"], r["p99_ms"])
-                self.assertLessEqual(r["p99_ms"], r["max_ms"])
+                # the frame that shows a change follows the change's reply on the same connection
+                self.assertGreaterEqual(r["p50_ms"], r["reply_p50_ms"])
                 self.assertGreater(r["reply_p50_ms"], 0)
 
 

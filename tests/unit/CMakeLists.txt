@@ -7,6 +7,7 @@ add_executable(drape_core_tests
   test_determinism.cpp
   test_energy.cpp
   test_health.cpp
+  test_measure.cpp
   test_skips.cpp
   test_stability.cpp
   test_statics.cpp
@@ -14,6 +15,8 @@ add_executable(drape_core_tests
   test_wind.cpp
 )
 target_link_libraries(drape_core_tests PRIVATE drape_runtime GTest::gtest GTest::gtest_main)
+# test_measure.cpp checks internal helpers of the core directly.
+target_include_directories(drape_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/core/src)
 drape_target_defaults(drape_core_tests)
 gtest_discover_tests(drape_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
 

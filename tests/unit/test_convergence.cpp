@@ -3,8 +3,8 @@
 // The reference scene swings a 16 x 16 cloth from two pins for 0.2 s from a slightly perturbed
 // flat start, before any fold forms. For steps h, h/2, h/4, ... the differences
 // d_k = max |x_{h_k} - x_{h_{k+1}}| behave like C h_k^p, so the slope of log d against log h is
-// the observed order p. Spring damping is zero so that velocity Verlet's first-order treatment
-// of velocity-dependent forces does not mask its second order.
+// the observed order p. The springs are undamped, and (for the methods whose treatment of
+// velocity-dependent forces matters) damped at 10 % of critical.
 
 #include <gtest/gtest.h>
 
@@ -21,9 +21,9 @@ namespace {
 
 constexpr double kHorizon = 0.2;  // s
 
-Field3 final_positions(Method method, double dt) {
+Field3 final_positions(Method method, double dt, double damping_ratio) {
   Simulation sim;
-  const ClothId id = test::add_swinging_cloth(sim, 16, method, dt);
+  const ClothId id = test::add_swinging_cloth(sim, 16, method, dt, damping_ratio);
   const int frames = 20;
   test::run_frames(sim, frames, kHorizon / frames);
   EXPECT_FALSE(sim.health(id).diverged) << method_name(method) << " at dt " << dt;
@@ -31,9 +31,11 @@ Field3 final_positions(Method method, double dt) {
 }
 
 // Least-squares slope of log2(d_k) against log2(h_k).
-double observed_order(Method method, double coarsest_dt, int levels) {
+double observed_order(Method method, double coarsest_dt, int levels, double damping_ratio = 0.0) {
   std::vector<Field3> runs;
-  for (int k = 0; k <= levels; ++k) runs.push_back(final_positions(method, coarsest_dt / std::pow(2.0, k)));
+  for (int k = 0; k <= levels; ++k) {
+    runs.push_back(final_positions(method, coarsest_dt / std::pow(2.0, k), damping_ratio));
+  }
   std::vector<double> log_h, log_d;
   for (int k = 0; k < levels; ++k) {
     log_h.push_back(std::log2(coarsest_dt) - k);
@@ -62,6 +64,18 @@ TEST(Convergence, Rk4IsFourthOrder) {
 TEST(Convergence, VelocityVerletIsSecondOrder) {
   const double p = observed_order(Method::velocity_verlet, 2e-4, 3);
   EXPECT_NEAR(p, 2.0, 0.15);
+}
+
+// The new acceleration is evaluated at a predicted end velocity, so damping (a force that
+// depends on velocity) keeps the second order.
+TEST(Convergence, VelocityVerletIsSecondOrderWithDampedSprings) {
+  const double p = observed_order(Method::velocity_verlet, 2e-4, 3, 0.1);
+  EXPECT_NEAR(p, 2.0, 0.15);
+}
+
+TEST(Convergence, Rk4IsFourthOrderWithDampedSprings) {
+  const double p = observed_order(Method::rk4, 1e-4, 3, 0.1);
+  EXPECT_NEAR(p, 4.0, 0.2);
 }
 
 TEST(Convergence, SymplecticEulerIsFirstOrder) {

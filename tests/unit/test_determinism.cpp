@@ -70,9 +70,9 @@ struct Golden {
 };
 const Golden kGolden[] = {
     {Method::rk4, 0xea815081ff2f4045ull},
-    {Method::velocity_verlet, 0xcb00e468ef5c1f1eull},
+    {Method::velocity_verlet, 0x9663333dbef0f056ull},
     {Method::symplectic_euler, 0x72d92ac96640b317ull},
-    {Method::dopri5, 0xcdbdf254fa30a85dull},
+    {Method::dopri5, 0xc70d2a7332d9c2efull},
 };
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {

@@ -129,6 +129,38 @@ TEST(Skips, EachSkipTurnedOffDoesMoreWorkForTheSameBits) {
   }
 }
 
+// Culling changes nothing even where a contact pushes a particle into an obstacle whose bounds
+// missed the cloth: a flat cloth inside a sphere of radius 1 m, whose particles the sphere
+// pushes out to its surface, next to a small box just beyond the cloth's edge at x = 0.94 m.
+TEST(Skips, CullingChangesNothingWhereAContactPushesIntoACulledObstacle) {
+  const auto run = [](bool culling, Simulation& sim) {
+    ClothSpec spec;
+    spec.nx = spec.ny = 9;
+    spec.width = spec.height = 1.88;
+    spec.origin = {-0.94, -0.94, 0.0};
+    spec.forces.gravity = Vec3::Zero();
+    spec.pins = PinPreset::none;
+    configure(sim).add_cloth(spec);
+    Obstacle sphere;
+    sphere.radius = 1.0;
+    sim.add_obstacle(sphere);
+    Obstacle box;
+    box.shape = ObstacleShape::box;
+    box.center = {1.05, 0.0, 0.0};
+    box.half_extents = {0.1, 0.1, 0.1};
+    sim.add_obstacle(box);
+    Skips skips;
+    skips.obstacle_culling = culling;
+    sim.set_skips(skips);
+    test::run_frames(sim, 1, 1.0 / 60.0);
+    return test::state_hash(sim);
+  };
+  Simulation culled, unculled;
+  EXPECT_EQ(run(true, culled), run(false, unculled));
+  EXPECT_GT(culled.counters().obstacles_culled, 0u);
+  EXPECT_LT(culled.counters().collision_tests, unculled.counters().collision_tests);
+}
+
 // A damped 12 x 12 cloth hanging from its top edge, which falls asleep within 10 s.
 ClothSpec settling_cloth() {
   ClothSpec spec = scenes::hanging_cloth(12);

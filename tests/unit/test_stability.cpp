@@ -33,6 +33,39 @@ TEST(Stability, SmallStepsOfADecayingModeDoNotGrow) {
   }
 }
 
+// Velocity Verlet carries its last acceleration, evaluated at a predicted velocity, so on a
+// damped oscillator it is a 3x3 map; its spectral radius must say where the stepper itself turns
+// unstable. One particle on a spring (k = 1e3 N/m, c = 1 N s/m, m = 1e-3 kg: omega = 1000 rad/s,
+// gamma = 1000 1/s, damping ratio 0.5) to a pinned one, displaced 1 mm along the spring.
+TEST(Stability, VelocityVerletDampedLimitIsTheSteppers) {
+  const double omega = 1e3, gamma = 1e3;
+  double lo = 0.0, hi = 4.0 / omega;
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (amplification(Method::velocity_verlet, omega, gamma, mid) <= 1.0 ? lo : hi) = mid;
+  }
+  EXPECT_LT(lo * omega, 2.0);  // damping lowers the undamped limit omega h < 2
+  const auto displacement_after = [](double h) {
+    Simulation sim;
+    const ClothId id = sim.add_cloth(test::two_particles(0.1, 1e3, 1.0, 1e-3));
+    sim.pin_at_rest(id, 0);
+    sim.set_health_limits(HealthLimits::unlimited());
+    sim.set_sleep(SleepSettings{false});
+    Field3 x = sim.positions(id);
+    x(1, 0) += 1e-3;
+    sim.set_state(id, x, Field3::Zero(2, 3));
+    Stepping stepping;
+    stepping.method = Method::velocity_verlet;
+    stepping.auto_dt = false;
+    stepping.dt = h;
+    sim.set_stepping(stepping);
+    sim.advance(2000 * h * (1.0 - 1e-9));  // 2000 steps
+    return std::abs(sim.positions(id)(1, 0) - 0.1);
+  };
+  EXPECT_LT(displacement_after(0.97 * lo), 1e-6);  // decays from 1e-3 m
+  EXPECT_GT(displacement_after(1.03 * lo), 1e-2);  // grows
+}
+
 // The out-of-plane mode under a strain of 1e-15 is as good as no tension: the estimate does not
 // jump.
 TEST(Stability, EstimateIsContinuousInStrain) {
@@ -143,6 +176,26 @@ TEST(Stability, EstimateFollowsSpringsFoldedOntoOneDirection) {
   fixed.set_stepping(stepping);
   EXPECT_GT(energy_growth(fixed, fixed_id), 10.0);
   EXPECT_NEAR(energy_growth(sheared, id), 1.0, 0.01);
+}
+
+// The same fold reached in motion: the cloth starts flat, its bottom row held and its top row
+// carried sideways at 2 m/s, so that the structural directions fold together over the frames.
+// The estimate after each frame must follow (below what the strain alone would give).
+TEST(Stability, EstimateFollowsAFoldAsItForms) {
+  Simulation sim;
+  const ClothId id = add_sheared_cloth(sim, kPi / 2);
+  const int n = sim.model(id).nx;
+  for (int i = 0; i < n; ++i) {
+    sim.pin_at_rest(id, i);  // bottom row
+    const int top = (n - 1) * n + i;
+    sim.pin(id, top, sim.positions(id).row(top).transpose(), Vec3(2.0, 0.0, 0.0));
+  }
+  const double flat = sim.stability(id).stable_dt;
+  for (int frame = 0; frame < 15; ++frame) sim.advance(0.01);  // the top row moves 0.3 m of the height 1 m
+  ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+  const double strain_only = estimate_stability(sim.model(id), Method::rk4, sim.max_strain(id)).stable_dt;
+  EXPECT_LT(sim.stability(id).stable_dt, strain_only / 1.05);
+  EXPECT_LT(sim.stability(id).stable_dt, flat);
 }
 
 TEST(Stability, AutoModePicksSubstepsUnderTheBound) {

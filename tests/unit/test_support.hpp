@@ -50,8 +50,8 @@ inline ClothSpec two_particles(double rest_length, double stiffness, double damp
 
 // The accuracy reference scene: an undamped n x n swinging cloth, perturbed by 1 mm, not
 // sleeping, stepped with the given method at the given fixed step.
-inline ClothId add_swinging_cloth(Simulation& sim, int n, Method method, double dt) {
-  const ClothId id = sim.add_cloth(scenes::swinging_cloth(n, 1e3, 1e-3, 0.0));
+inline ClothId add_swinging_cloth(Simulation& sim, int n, Method method, double dt, double damping_ratio = 0.0) {
+  const ClothId id = sim.add_cloth(scenes::swinging_cloth(n, 1e3, 1e-3, damping_ratio));
   scenes::perturb(sim, id, 1e-3);
   sim.set_sleep(SleepSettings{false});
   Stepping stepping;

@@ -7,8 +7,8 @@
 // timed in batches, restoring that state between batches outside the timed region, so both
 // measure the same motion. The work the skip avoids is read from the core's counters (or
 // counted, for the encoding), per frame. The results are then compared after the same frames
-// from the same start: the skips of Skips and the encoding must change no bit; a cloth asleep
-// must stay within kSleepTolerance of the same cloth kept awake.
+// from the same start: the skips of Skips must change no bit; a cloth asleep must stay within
+// kSleepTolerance of the same cloth kept awake (the encoding never touches the simulation).
 
 #include <chrono>
 #include <cmath>
@@ -47,7 +47,10 @@ struct Case {
     sim.advance(kFrame);
     return 0.0;
   };
-  bool exact = true;  // results must be identical to the bit
+  // What the skip may change: nothing (to the bit), the motion within kSleepTolerance, or (the
+  // encoding, which never touches the simulation) nothing to compare.
+  enum class Effect { none, within_tolerance, not_on_the_simulation };
+  Effect effect = Effect::none;
 };
 
 // The largest |x_a - x_b| of any particle of any cloth, m.
@@ -156,13 +159,14 @@ std::vector<Case> cases(int n) {
   };
   Case rest{"at rest", "sleeping", "cloth steps", settled, [](Simulation& sim) { sim.set_sleep(SleepSettings{false}); },
             [](const WorkCounters& w, double) { return static_cast<double>(w.steps); }};
-  rest.exact = false;
+  rest.effect = Case::Effect::within_tolerance;
   all.push_back(std::move(rest));
 
   // What the simulation thread of drape serve does for each cloth per frame when a client wants
   // frames in both encodings, and does not do when no client is connected.
   Case clients{"no client connected", "frame encoding", "bytes encoded", hanging(n), [](Simulation&) {},
                [](const WorkCounters&, double extra) { return extra; }};
+  clients.effect = Case::Effect::not_on_the_simulation;
   clients.frame = [buffer = std::make_shared<std::string>()](Simulation& sim, bool skipping) {
     sim.advance(kFrame);
     if (skipping) return 0.0;
@@ -218,7 +222,8 @@ SuiteResult skip_suite(const BenchOptions& o) {
       c.frame(skipping, true);
       c.frame(working, false);
     }
-    const double difference = max_difference(skipping, working);
+    const double difference =
+        c.effect == Case::Effect::not_on_the_simulation ? NAN : max_difference(skipping, working);
     const double saving = 100.0 * (1.0 - on.ms_per_frame / off.ms_per_frame);
     table.add({c.scene, c.skip, c.work, on.work_per_frame, off.work_per_frame, on.ms_per_frame, off.ms_per_frame,
                saving, difference});
@@ -227,15 +232,12 @@ SuiteResult skip_suite(const BenchOptions& o) {
     result.check(name + ": less work", on.work_per_frame < off.work_per_frame,
                  format_number(on.work_per_frame, 4) + " " + c.work + " per frame against " +
                      format_number(off.work_per_frame, 4));
-    if (c.exact) {
-      result.check(name + ": same result", difference == 0.0,
-                   "largest difference after " + std::to_string(kCompareFrames) +
-                       " frames: " + format_number(difference, 3) + " m (must be 0)");
-    } else {
+    const std::string after = "largest difference after " + std::to_string(kCompareFrames) + " frames: ";
+    if (c.effect == Case::Effect::none) {
+      result.check(name + ": same result", difference == 0.0, after + format_number(difference, 3) + " m (must be 0)");
+    } else if (c.effect == Case::Effect::within_tolerance) {
       result.check(name + ": within tolerance", difference <= kSleepTolerance,
-                   "largest difference after " + std::to_string(kCompareFrames) +
-                       " frames: " + format_number(difference, 3) + " m (at most " +
-                       format_number(kSleepTolerance, 3) + " m)");
+                   after + format_number(difference, 3) + " m (at most " + format_number(kSleepTolerance, 3) + " m)");
     }
   }
   result.tables.push_back(std::move(table));

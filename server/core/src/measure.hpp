@@ -73,15 +73,17 @@ inline double max_structural_strain(const ClothModel& m, const Field3& x, int ro
 }
 
 // An upper bound on the largest eigenvalue of the symmetric positive semidefinite 3x3 matrix
-// [[a, d, e], [d, b, f], [e, f, c]], within 2 %, without trigonometry. It starts from the
+// [[a, d, e], [d, b, f], [e, f, c]], within 3 %, without trigonometry. It starts from the
 // smaller of two upper bounds: Gershgorin's largest absolute row sum (exact for a matrix
 // aligned with the axes, as a flat lattice at rest often is) and Wolkowicz-Styan's
 // mean + sqrt(2) * deviation (exact for rank one, at most 4/3 of the eigenvalue for rank two).
 // Newton's method on the characteristic polynomial p(l) = l^3 - t l^2 + s l - det then steps
-// down from above, where p is convex and increasing, so every iterate stays an upper bound: it
-// converges quadratically on a simple root and halves the excess on the double root of a flat
-// lattice, so four steps take 4/3 to 1.02. A fixed count and a guarded update, so that the loop
-// over particles vectorises.
+// down. A step is taken only if it lands where l >= t/3, p(l) >= 0 and p'(l) > 0, which together
+// put l at or above the largest root (on [l3, l2], where p >= 0 too, p' > 0 only left of the
+// local maximum, which lies below the inflection point t/3); so a step that rounding noise near
+// a double root would throw below the root is refused. Newton converges quadratically on a
+// simple root and by (2l - r) / (3l - r) on a double root r, so four steps take 4/3 to 1.027.
+// A fixed count and a guarded update, so that the loop over particles vectorises.
 inline double largest_eigenvalue_bound(double a, double b, double c, double d, double e, double f) {
   const double t = a + b + c;                                      // trace
   const double s = a * b + b * c + c * a - d * d - e * e - f * f;  // sum of the principal 2x2 minors
@@ -91,13 +93,14 @@ inline double largest_eigenvalue_bound(double a, double b, double c, double d, d
   const double styan = mean + std::sqrt(2.0 * std::max(0.0, square_trace / 3.0 - mean * mean));
   const double gershgorin = std::max({a + std::abs(d) + std::abs(e), b + std::abs(d) + std::abs(f),
                                       c + std::abs(e) + std::abs(f)});
+  const auto p = [&](double l) { return ((l - t) * l + s) * l - det; };
+  const auto slope = [&](double l) { return (3.0 * l - 2.0 * t) * l + s; };
   double l = std::min(styan, gershgorin);
 #pragma GCC unroll 4
   for (int it = 0; it < 4; ++it) {
-    const double p = ((l - t) * l + s) * l - det;
-    const double slope = (3.0 * l - 2.0 * t) * l + s;
-    const double newton = p / (slope > 0.0 ? slope : 1.0);  // computed always, so that nothing branches
-    l -= p > 0.0 && slope > 0.0 ? newton : 0.0;  // on the root, or at an isotropic flat start: stay
+    const double g = slope(l);
+    const double next = l - p(l) / (g > 0.0 ? g : 1.0);  // computed always, so that nothing branches
+    l = g > 0.0 && next >= mean && p(next) >= 0.0 && slope(next) > 0.0 ? next : l;
   }
   return l;
 }

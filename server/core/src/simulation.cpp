@@ -13,12 +13,10 @@
 namespace drape {
 namespace {
 
-// Per-band results of the pass that follows every step.
-// How far the springs' alignment (see Alignment) may grow before the estimate follows it: up
-// to 25 % is left to the safety factor of the auto step (0.8 by default), which it costs at
-// most sqrt(1.25) = 1.12 in frequency and 1.25 in damping rate.
-constexpr double kAlignmentTolerance = 1.25;
+// The most of the springs' alignment (see Alignment) ever left to the auto step's safety factor.
+constexpr double kMostAlignmentTolerance = 1.25;
 
+// Per-band results of the pass that follows every step.
 struct BandResult {
   double max_speed2 = 0.0;  // m^2/s^2, largest squared speed in the band
   bool finite = true;
@@ -87,7 +85,10 @@ struct Simulation::World {
   WorkCounters counters;
   Executor* executor = nullptr;
   int min_parallel_particles = 1024;
-  std::vector<Obstacle> active;  // obstacles touching the cloth being stepped, capacity reserved
+  // The obstacles at the time of the step being finished, and whether their bounds miss the
+  // cloth's (capacity reserved).
+  std::vector<Obstacle> placed;
+  std::vector<char> culled;
 
   ClothEntry& cloth(ClothId id) {
     auto it = cloths.find(id);
@@ -131,14 +132,26 @@ struct Simulation::World {
     wake(e);
   }
 
-  // The cloth's spring load in its current shape against its rest lattice's. Ratios up to
-  // kAlignmentTolerance count as 1, as do non-finite ones.
-  static Alignment alignment(const ClothData& d, const detail::SpringLoad& load) {
-    const auto ratio = [](double now, double rest) {
+  // How far the alignment may grow before the estimate follows it. A step of safety * stable_dt
+  // stays stable while a stiffness ratio R raises the frequency by sqrt(R) <= 1 / safety and a
+  // damping ratio R raises the damping rate by R <= 1 / safety; half of that margin (in ratio,
+  // 1 / safety for stiffness and 1 / sqrt(safety) for damping), at most
+  // kMostAlignmentTolerance, is left to it.
+  Alignment alignment_tolerance() const {
+    const double s = stepping.safety;
+    return {std::clamp(1.0 / s, 1.0, kMostAlignmentTolerance), std::clamp(1.0 / std::sqrt(s), 1.0, kMostAlignmentTolerance)};
+  }
+
+  // The cloth's spring load in its current shape against its rest lattice's. Ratios within the
+  // tolerance count as 1, as do non-finite ones.
+  Alignment alignment(const ClothData& d, const detail::SpringLoad& load) const {
+    const auto ratio = [](double now, double rest, double tolerance) {
       const double r = now / rest;
-      return rest > 0.0 && std::isfinite(r) && r > kAlignmentTolerance ? r : 1.0;
+      return rest > 0.0 && std::isfinite(r) && r > tolerance ? r : 1.0;
     };
-    return {ratio(load.stiffness, d.rest_load.stiffness), ratio(load.damping, d.rest_load.damping)};
+    const Alignment tolerance = alignment_tolerance();
+    return {ratio(load.stiffness, d.rest_load.stiffness, tolerance.stiffness),
+            ratio(load.damping, d.rest_load.damping, tolerance.damping)};
   }
 
   static void wake(ClothEntry& e) {
@@ -193,7 +206,9 @@ struct Simulation::World {
     const int nx = d.model.nx;
     const int ny = d.model.ny;
     const int bands = static_cast<int>(e.bands.size());
-    active.clear();
+    placed.clear();
+    culled.clear();
+    bool any_touch = false;
     if (!obstacles.empty()) {
       auto bound_rows = [&](int t) {
         const auto [r0, r1] = detail::band_rows(t, bands, ny);
@@ -215,11 +230,11 @@ struct Simulation::World {
       for (const auto& [id, o] : obstacles) {
         Obstacle moved = o;
         moved.center += t_end * o.velocity;
-        if (!skips.obstacle_culling || may_touch(moved, box)) {
-          active.push_back(moved);
-        } else {
-          ++counters.obstacles_culled;
-        }
+        const bool cull = skips.obstacle_culling && !may_touch(moved, box);
+        placed.push_back(moved);
+        culled.push_back(cull);
+        any_touch = any_touch || !cull;
+        if (cull) ++counters.obstacles_culled;
       }
     }
     auto check_rows = [&](int t) {
@@ -227,11 +242,17 @@ struct Simulation::World {
       BandResult& r = e.bands[t];
       r.tests = 0;
       r.contacts = 0;
-      if (!active.empty()) {
+      // Obstacles in id order. A culled one cannot hold a particle that is still inside the
+      // cloth's box, only one that an earlier contact of this pass has moved: it is tested
+      // then, so that culling changes nothing.
+      if (any_touch) {
         for (int j = r0; j < r1; ++j) {
           e.spans.for_row(j, [&](int i0, int i1) {
             for (int p = j * nx + i0; p < j * nx + i1; ++p) {
-              for (const Obstacle& o : active) {
+              bool moved = false;
+              for (std::size_t k = 0; k < placed.size(); ++k) {
+                if (culled[k] && !moved) continue;
+                const Obstacle& o = placed[k];
                 ++r.tests;
                 const Vec3 position = d.x.row(p).transpose();
                 if (auto hit = penetration(o, position)) {
@@ -241,6 +262,7 @@ struct Simulation::World {
                   d.x.row(p) = x.transpose().array();
                   d.v.row(p) = v.transpose().array();
                   ++r.contacts;
+                  moved = true;
                 }
               }
             }
@@ -412,9 +434,10 @@ struct Simulation::World {
         load.damping = std::max(load.damping, b.load.damping);
       }
       const Alignment now = alignment(d, load);
+      const Alignment tolerance = alignment_tolerance();
       Alignment& used = d.stability_alignment;
       const bool aligned =
-          now.stiffness > kAlignmentTolerance * used.stiffness || now.damping > kAlignmentTolerance * used.damping;
+          now.stiffness > tolerance.stiffness * used.stiffness || now.damping > tolerance.damping * used.damping;
       if (strain > 1.1 * d.stability_strain + 1e-6 || aligned) {
         d.stability_strain = std::max(strain, d.stability_strain);
         used = {std::max(now.stiffness, used.stiffness), std::max(now.damping, used.damping)};
@@ -602,7 +625,8 @@ ObstacleId Simulation::add_obstacle(const Obstacle& obstacle) {
   assert(validate(obstacle).empty());
   const ObstacleId id = m_world->next_obstacle++;
   m_world->obstacles[id] = obstacle;
-  m_world->active.reserve(m_world->obstacles.size());
+  m_world->placed.reserve(m_world->obstacles.size());
+  m_world->culled.reserve(m_world->obstacles.size());
   m_world->wake_all();
   return id;
 }
@@ -743,7 +767,8 @@ void Simulation::restore(const Snapshot& s) {
     }
   }
   w.obstacles = s.obstacles;
-  w.active.reserve(w.obstacles.size());
+  w.placed.reserve(w.obstacles.size());
+  w.culled.reserve(w.obstacles.size());
   w.next_cloth = s.next_cloth;
   w.next_obstacle = s.next_obstacle;
   w.time = s.time;

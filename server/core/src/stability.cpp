@@ -46,6 +46,39 @@ double radius_of_identity_plus(const Mat2& n) {
   return std::max(std::abs(1.0 + half_trace + root), std::abs(1.0 + half_trace - root));
 }
 
+// Spectral radius of I + n for a 3x3 matrix n (row-major), from the roots mu of its
+// characteristic polynomial mu^3 - t mu^2 + c mu - d (t the trace, c the sum of the principal
+// 2x2 minors, d the determinant), as above without forming I + n. With mu = y + t/3 the cubic
+// is y^3 + p y + q = 0: three real roots (trigonometric form) when 4 p^3 + 27 q^2 < 0, else one
+// real root (Cardano) and a complex pair, whose product is the real root's cofactor.
+double radius_of_identity_plus(const double (&n)[3][3]) {
+  const double t = n[0][0] + n[1][1] + n[2][2];
+  const double c = n[0][0] * n[1][1] - n[0][1] * n[1][0] + n[0][0] * n[2][2] - n[0][2] * n[2][0] +
+                   n[1][1] * n[2][2] - n[1][2] * n[2][1];
+  const double d = n[0][0] * (n[1][1] * n[2][2] - n[1][2] * n[2][1]) -
+                   n[0][1] * (n[1][0] * n[2][2] - n[1][2] * n[2][0]) +
+                   n[0][2] * (n[1][0] * n[2][1] - n[1][1] * n[2][0]);
+  const double shift = t / 3.0;
+  const double p = c - t * t / 3.0;
+  const double q = -2.0 * t * t * t / 27.0 + t * c / 3.0 - d;
+  const double disc = 4.0 * p * p * p + 27.0 * q * q;
+  if (disc < 0.0) {  // p < 0: y_k = 2 sqrt(-p/3) cos(phi - 2 pi k / 3)
+    const double r = 2.0 * std::sqrt(-p / 3.0);
+    const double phi = std::acos(std::clamp(3.0 * q / (p * r), -1.0, 1.0)) / 3.0;
+    double most = 0.0;
+    for (int k = 0; k < 3; ++k) most = std::max(most, std::abs(1.0 + shift + r * std::cos(phi - 2.0 * kPi * k / 3.0)));
+    return most;
+  }
+  // One real root y0; the others solve y^2 + y0 y + (p + y0^2) = 0.
+  const double root = std::sqrt(disc / 108.0);
+  const double y0 = std::cbrt(-q / 2.0 + root) + std::cbrt(-q / 2.0 - root);
+  const double real = 1.0 + shift - y0 / 2.0;         // 1 + mu of the pair: real part
+  const double pair = p + y0 * y0 - y0 * y0 / 4.0;    // (imaginary part)^2, or minus (half the gap)^2
+  const double pair_radius = pair >= 0.0 ? std::sqrt(real * real + pair)
+                                         : std::max(std::abs(real + std::sqrt(-pair)), std::abs(real - std::sqrt(-pair)));
+  return std::max(std::abs(1.0 + shift + y0), pair_radius);
+}
+
 // sum_{k=1}^{n} z^k / k! + extra * z^(n+1) for the 2x2 matrix z = hA: a Taylor stability
 // function less its identity term.
 Mat2 taylor_less_identity(const Mat2& z, int n, double extra) {
@@ -110,11 +143,17 @@ double amplification(Method method, double omega, double gamma, double h) {
     case Method::explicit_euler:
       return radius_of_identity_plus(hz);
     case Method::symplectic_euler:
-    case Method::velocity_verlet: {
-      // Velocity Verlet reusing the last step's acceleration is leapfrog: on the state
-      // (x, u = v_half of the previous step) it is exactly symplectic Euler, damping included:
       // v' = (1 - h gamma) v - h w2 x, x' = x + h v'.
       return radius_of_identity_plus({-h * h * w2, h * (1.0 - h * gamma), -h * w2, -h * gamma});
+    case Method::velocity_verlet: {
+      // On the state (x, v, a) with the carried a = -w2 x - gamma v_pred (see step_verlet):
+      //   x' = x + h v + h^2/2 a,  a' = -w2 x' - gamma (v + h a),  v' = v + h/2 (a + a').
+      // Undamped, a = -w2 x after one step and this is leapfrog: stable for omega h < 2.
+      const double h2 = h * h;
+      const double n[3][3] = {{0.0, h, h2 / 2.0},
+                              {-h * w2 / 2.0, -h2 * w2 / 2.0 - h * gamma / 2.0, h / 2.0 - h2 * h * w2 / 4.0 - gamma * h2 / 2.0},
+                              {-w2, -w2 * h - gamma, -w2 * h2 / 2.0 - gamma * h - 1.0}};
+      return radius_of_identity_plus(n);
     }
     case Method::rk4:
       return radius_of_identity_plus(taylor_less_identity(hz, 4, 0.0));

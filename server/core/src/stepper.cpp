@@ -40,8 +40,9 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
   const bool dopri5 = method == Method::dopri5;
   need(x_out, true);
   need(v_out, true);
-  need(xs, verlet || dopri5);
+  need(xs, dopri5);
   need(vs, verlet);
+  need(v_pred, verlet);
   need(accel, verlet);
   for (int s = 0; s < 7; ++s) {
     need(stage_v[s], dopri5);
@@ -263,9 +264,13 @@ void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, dou
   finish_step(ctx, ws, x, v, h);
 }
 
-// Velocity Verlet with velocity-dependent forces: with a0 = a(x, v) from the previous step,
-//   v_half = v + h/2 a0,  x' = x + h v_half,  a' = a(x', v_half),  v' = v_half + h/2 a'.
-// Second order for position-dependent forces; the damping terms see v_half instead of v'.
+// Velocity Verlet with velocity-dependent forces, kept second order by evaluating the new
+// acceleration at a predicted end velocity. With a0 the acceleration carried from the last step,
+//   v_half = v + h/2 a0,  x' = x + h v_half,  v_pred = v_half + h/2 a0 = v + h a0,
+//   a' = a(x', v_pred),   v' = v_half + h/2 a'.
+// v_pred is v(t + h) to O(h^2), so the damping and wind terms of a' err by O(h^2) and the step
+// by O(h^3); without them v_pred plays no part and this is the textbook scheme. a' is carried
+// to the next step: one force evaluation per step.
 void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
   const int nx = ctx.model.nx;
   const MutableFieldView acc = mutable_view(ws.accel);
@@ -273,17 +278,18 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
     for (int c = 0; c < 3; ++c) std::copy(a[c], a[c] + nx, acc.c[c] + static_cast<long>(j) * nx);
   };
   if (!ws.accel_valid) evaluate(ctx, ws, x, v, store);
-  const MutableFieldView xo = mutable_view(ws.x_out), vh = mutable_view(ws.vs);
+  const MutableFieldView xo = mutable_view(ws.x_out), vh = mutable_view(ws.vs), vp = mutable_view(ws.v_pred);
   const RowSource x0 = rows_of(x, nx), v0 = rows_of(v, nx);
   for_updated_runs(ctx, [&](int begin, int end) {
     for (int c = 0; c < 3; ++c) {
       for (int i = begin; i < end; ++i) {
         vh.c[c][i] = v0.base[c][i] + 0.5 * h * acc.c[c][i];
         xo.c[c][i] = x0.base[c][i] + h * vh.c[c][i];
+        vp.c[c][i] = vh.c[c][i] + 0.5 * h * acc.c[c][i];
       }
     }
   });
-  place_pins(ctx, ws.x_out, ws.vs, h);
+  place_pins(ctx, ws.x_out, ws.v_pred, h);
   const MutableFieldView vo = mutable_view(ws.v_out);
   auto kick = [&](int j, const double* const* a) {
     store(j, a);
@@ -295,7 +301,7 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
       ws.row_updates[j] += i1 - i0;
     });
   };
-  evaluate(ctx, ws, ws.x_out, ws.vs, kick);
+  evaluate(ctx, ws, ws.x_out, ws.v_pred, kick);
   finish_step(ctx, ws, x, v, h);
   ws.accel_valid = true;
 }

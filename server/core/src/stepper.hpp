@@ -79,7 +79,8 @@ class Rk4Band {
 // Buffers of one cloth's steps, allocated once (and again only when the cloth is rebuilt).
 struct Workspace {
   Field3 x_out, v_out;  // the state after the step (n x 3)
-  Field3 xs, vs;        // stage state of velocity Verlet and dopri5 (n x 3)
+  Field3 xs;            // dopri5: stage positions (n x 3)
+  Field3 vs, v_pred;    // velocity Verlet: half-step and predicted end velocities (n x 3)
   Field3 accel;         // velocity Verlet: a at the start of the next step (n x 3)
   bool accel_valid = false;
   std::array<Field3, 7> stage_v;       // dopri5: stage velocities V_s = k_x,s (n x 3 each)
