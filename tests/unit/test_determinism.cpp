@@ -70,7 +70,7 @@ struct Golden {
 };
 const Golden kGolden[] = {
     {Method::rk4, 0xea815081ff2f4045ull},
-    {Method::velocity_verlet, 0x9663333dbef0f056ull},
+    {Method::velocity_verlet, 0x82da87959a85ec8bull},
     {Method::symplectic_euler, 0x72d92ac96640b317ull},
     {Method::dopri5, 0xc70d2a7332d9c2efull},
 };

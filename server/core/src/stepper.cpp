@@ -41,7 +41,6 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
   need(x_out, true);
   need(v_out, true);
   need(xs, dopri5);
-  need(vs, verlet);
   need(v_pred, verlet);
   need(accel, verlet);
   for (int s = 0; s < 7; ++s) {
@@ -278,28 +277,32 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
     for (int c = 0; c < 3; ++c) std::copy(a[c], a[c] + nx, acc.c[c] + static_cast<long>(j) * nx);
   };
   if (!ws.accel_valid) evaluate(ctx, ws, x, v, store);
-  const MutableFieldView xo = mutable_view(ws.x_out), vh = mutable_view(ws.vs), vp = mutable_view(ws.v_pred);
+  // The drift keeps x' and v_pred only; the kick recovers v_half = v_pred - h/2 a0 from the
+  // carried a0 before it overwrites it with a', so that no third field is written.
+  const MutableFieldView xo = mutable_view(ws.x_out), vp = mutable_view(ws.v_pred);
   const RowSource x0 = rows_of(x, nx), v0 = rows_of(v, nx);
   for_updated_runs(ctx, [&](int begin, int end) {
     for (int c = 0; c < 3; ++c) {
       for (int i = begin; i < end; ++i) {
-        vh.c[c][i] = v0.base[c][i] + 0.5 * h * acc.c[c][i];
-        xo.c[c][i] = x0.base[c][i] + h * vh.c[c][i];
-        vp.c[c][i] = vh.c[c][i] + 0.5 * h * acc.c[c][i];
+        const double half = v0.base[c][i] + 0.5 * h * acc.c[c][i];  // v_half
+        xo.c[c][i] = x0.base[c][i] + h * half;
+        vp.c[c][i] = half + 0.5 * h * acc.c[c][i];
       }
     }
   });
   place_pins(ctx, ws.x_out, ws.v_pred, h);
   const MutableFieldView vo = mutable_view(ws.v_out);
   auto kick = [&](int j, const double* const* a) {
-    store(j, a);
     const long o = static_cast<long>(j) * nx;
     ctx.spans.for_updated_row(j, [&](int i0, int i1) {
       for (int c = 0; c < 3; ++c) {
-        for (int i = i0; i < i1; ++i) vo.c[c][o + i] = vh.c[c][o + i] + 0.5 * h * a[c][i];
+        for (int i = i0; i < i1; ++i) {
+          vo.c[c][o + i] = (vp.c[c][o + i] - 0.5 * h * acc.c[c][o + i]) + 0.5 * h * a[c][i];
+        }
       }
       ws.row_updates[j] += i1 - i0;
     });
+    store(j, a);
   };
   evaluate(ctx, ws, ws.x_out, ws.v_pred, kick);
   finish_step(ctx, ws, x, v, h);

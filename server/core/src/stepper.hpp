@@ -80,7 +80,7 @@ class Rk4Band {
 struct Workspace {
   Field3 x_out, v_out;  // the state after the step (n x 3)
   Field3 xs;            // dopri5: stage positions (n x 3)
-  Field3 vs, v_pred;    // velocity Verlet: half-step and predicted end velocities (n x 3)
+  Field3 v_pred;        // velocity Verlet: the predicted end velocity (n x 3)
   Field3 accel;         // velocity Verlet: a at the start of the next step (n x 3)
   bool accel_valid = false;
   std::array<Field3, 7> stage_v;       // dopri5: stage velocities V_s = k_x,s (n x 3 each)
