@@ -14,6 +14,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <numeric>
 #include <string>
 
 #include "drape/core/scenes.hpp"
@@ -144,7 +145,9 @@ std::vector<Case> cases(int n) {
   const auto half_pinned = [n](Simulation& sim) {
     hanging(n, [](ClothSpec& spec) { spec.pins = PinPreset::top_edge; })(sim);
     const ClothId id = sim.cloth_ids().front();
-    for (int p = n * n / 2; p < n * n; ++p) sim.pin_at_rest(id, p);  // the upper half held
+    std::vector<int> upper_half(n * n / 2);
+    std::iota(upper_half.begin(), upper_half.end(), n * n / 2);
+    sim.pin_at_rest(id, upper_half);  // the upper half held
   };
   all.push_back({"upper half pinned", "pinned particles", "particle updates", half_pinned,
                  disable_skip(&Skips::pinned_particles), particle_updates});

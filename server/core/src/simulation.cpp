@@ -124,8 +124,11 @@ struct Simulation::World {
     reallocate(e);
     d.stability_strain = detail::max_structural_strain(d.model, d.x);
     if (!std::isfinite(d.stability_strain)) d.stability_strain = 0.0;
-    d.rest_load = detail::max_spring_load(d.model, detail::rest_lattice(d.model), e.spans);
-    d.stability_alignment = alignment(d, detail::max_spring_load(d.model, d.x, e.spans));
+    d.stability_alignment = Alignment{};
+    if (stepping.auto_dt) {  // only the auto step follows the springs' alignment (see check_frame)
+      d.rest_load = detail::max_spring_load(d.model, detail::rest_lattice(d.model), e.spans);
+      d.stability_alignment = alignment(d, detail::max_spring_load(d.model, d.x, e.spans));
+    }
     d.stability = estimate_stability(d.model, stepping.method, d.stability_strain, d.stability_alignment);
     d.dopri_h = 0.0;
     e.ws.invalidate();
@@ -553,20 +556,31 @@ namespace {
 std::vector<Pin>::iterator find_pin(std::vector<Pin>& pins, int particle) {
   return std::lower_bound(pins.begin(), pins.end(), particle, [](const Pin& pin, int p) { return pin.particle < p; });
 }
+
+// Pins (or re-pins) one particle on its prescribed motion; the caller rebuilds.
+void set_pin(ClothData& d, int particle, const Vec3& position, const Vec3& velocity) {
+  assert(particle >= 0 && particle < d.model.particle_count());
+  auto it = find_pin(d.pins, particle);
+  if (it == d.pins.end() || it->particle != particle) it = d.pins.insert(it, Pin{particle});
+  *it = Pin{particle, position, velocity};
+  d.x.row(particle) = position.transpose().array();
+  d.v.row(particle) = velocity.transpose().array();
+}
 }  // namespace
 
 void Simulation::pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity) {
   ClothEntry& e = m_world->cloth(id);
-  assert(particle >= 0 && particle < e.data.model.particle_count());
-  auto it = find_pin(e.data.pins, particle);
-  if (it == e.data.pins.end() || it->particle != particle) it = e.data.pins.insert(it, Pin{particle});
-  *it = Pin{particle, position, velocity};
-  e.data.x.row(particle) = position.transpose().array();
-  e.data.v.row(particle) = velocity.transpose().array();
+  set_pin(e.data, particle, position, velocity);
   m_world->rebuild(e);
 }
 
-void Simulation::pin_at_rest(ClothId id, int particle) { pin(id, particle, positions(id).row(particle).transpose()); }
+void Simulation::pin_at_rest(ClothId id, int particle) { pin_at_rest(id, std::vector<int>{particle}); }
+
+void Simulation::pin_at_rest(ClothId id, const std::vector<int>& particles) {
+  ClothEntry& e = m_world->cloth(id);
+  for (int p : particles) set_pin(e.data, p, e.data.x.row(p).transpose(), Vec3::Zero());
+  m_world->rebuild(e);
+}
 
 void Simulation::set_pin_preset(ClothId id, PinPreset preset) {
   ClothEntry& e = m_world->cloth(id);

@@ -127,6 +127,7 @@ class Simulation {
   // --- pins and grabs ---
   void pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity = Vec3::Zero());
   void pin_at_rest(ClothId id, int particle);         // pin where it is now, at rest
+  void pin_at_rest(ClothId id, const std::vector<int>& particles);  // all of them, in one rebuild
   void set_pin_preset(ClothId id, PinPreset preset);  // replaces all pins
   void unpin(ClothId id, int particle);
   void unpin_all(ClothId id);
