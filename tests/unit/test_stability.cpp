@@ -54,11 +54,7 @@ TEST(Stability, VelocityVerletDampedLimitIsTheSteppers) {
     Field3 x = sim.positions(id);
     x(1, 0) += 1e-3;
     sim.set_state(id, x, Field3::Zero(2, 3));
-    Stepping stepping;
-    stepping.method = Method::velocity_verlet;
-    stepping.auto_dt = false;
-    stepping.dt = h;
-    sim.set_stepping(stepping);
+    sim.set_stepping(fixed_step(Method::velocity_verlet, h));
     sim.advance(2000 * h * (1.0 - 1e-9));  // 2000 steps
     return std::abs(sim.positions(id)(1, 0) - 0.1);
   };
@@ -169,11 +165,8 @@ TEST(Stability, EstimateFollowsSpringsFoldedOntoOneDirection) {
   };
   Simulation fixed;
   const ClothId fixed_id = add_sheared_cloth(fixed, kPi / 6);
-  Stepping stepping;
-  stepping.auto_dt = false;
-  stepping.dt = 0.95 * rest;
   fixed.set_health_limits(HealthLimits::unlimited());
-  fixed.set_stepping(stepping);
+  fixed.set_stepping(fixed_step(Method::rk4, 0.95 * rest));
   EXPECT_GT(energy_growth(fixed, fixed_id), 10.0);
   EXPECT_NEAR(energy_growth(sheared, id), 1.0, 0.01);
 }

@@ -54,11 +54,7 @@ inline ClothId add_swinging_cloth(Simulation& sim, int n, Method method, double 
   const ClothId id = sim.add_cloth(scenes::swinging_cloth(n, 1e3, 1e-3, damping_ratio));
   scenes::perturb(sim, id, 1e-3);
   sim.set_sleep(SleepSettings{false});
-  Stepping stepping;
-  stepping.method = method;
-  stepping.dt = dt;
-  stepping.auto_dt = false;
-  sim.set_stepping(stepping);
+  sim.set_stepping(fixed_step(method, dt));
   return id;
 }
 
