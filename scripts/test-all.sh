@@ -9,6 +9,9 @@
 #     builds with different optimisation and instruction sets must give the same bits), and
 #     the Python tests against the sanitized server (the end-to-end rate test and the drape
 #     bench checks run in the Release build only: sanitizers slow them by design).
+# Tests run two at a time (ctest -j2), except the one that asserts a rate against the wall clock
+# (20 clients keep 60 frames/s while one stalls), which runs alone after the others: a test
+# beside it on a 2-core machine would take the CPU its rate needs.
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -17,7 +20,9 @@ bash scripts/install.sh test
 echo "== release build (warnings are errors) =="
 cmake --preset ci
 cmake --build --preset ci
-ctest --preset ci -LE container
+rate_test='TwentyClientsKeepTheirRate'
+ctest --preset ci -j2 -LE container -E "$rate_test"
+ctest --preset ci -R "$rate_test" --no-tests=error
 
 echo "== container test (in the background while the sanitized build compiles) =="
 container_log="build/ci/container-test.log"
@@ -37,5 +42,5 @@ cat "$container_log"
 
 echo "== AddressSanitizer + UBSan tests =="
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -E 'TwentyClientsKeepTheirRate' -LE 'web|browser|container|bench'
+  ctest --preset asan -j2 -E "$rate_test" -LE 'web|browser|container|bench'
 

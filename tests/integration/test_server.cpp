@@ -283,9 +283,10 @@ TEST_F(Server, ALateJoinerGetsFramesThatMatchItsTopology) {
 TEST_F(Server, SnapshotRestoreAndScenes) {
   start();
   auto c = connect();
-  ok(*c, {{"type", "pause"}});
-  const json snap = ok(*c, {{"type", "snapshot"}, {"name", "start"}});
-  const double t0 = frame_at_least(*c, snap["frame"].get<std::uint32_t>() - 1).header.time;
+  // Paused, the world's time stands still from the pause's frame on: the snapshot holds that time.
+  const json pause = ok(*c, {{"type", "pause"}});
+  ok(*c, {{"type", "snapshot"}, {"name", "start"}});
+  const double t0 = frame_at_least(*c, pause["frame"]).header.time;
   const json step = ok(*c, {{"type", "step"}, {"frames", 10}});
   EXPECT_GT(frame_at_least(*c, step["last_frame"]).header.time, t0);
   const json restore = ok(*c, {{"type", "restore"}, {"name", "start"}});

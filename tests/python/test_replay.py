@@ -23,6 +23,11 @@ def digest(frame):
     return h.hexdigest()
 
 
+async def run_frames(client, frames):
+    """Lets the served world run for `frames` more frames (whatever the machine's speed)."""
+    await client.wait_frame(client.frame_index + frames)
+
+
 async def drive(url, received):
     """Changes the world in every way the log must capture while keeping what arrives."""
 
@@ -35,10 +40,10 @@ async def drive(url, received):
         await client.next_frame()
         await client.set_params(wind=drape.wind("viscous", velocity=[0, 0, 3], coefficient=0.01))
         await client.grab(0, 31 * 32 + 16, target=[0.0, 0.4, 0.4])
-        await asyncio.sleep(0.15)
+        await run_frames(client, 9)
         await client.grab(0, 31 * 32 + 16, target=[0.2, 0.5, 0.6])
         await client.add_obstacle("box", center=[0.3, -0.6, 0.2], half_extents=[0.3, 0.1, 0.3])
-        await asyncio.sleep(0.15)
+        await run_frames(client, 9)
         await client.release(0, 31 * 32 + 16)
         paused = await client.pause()
         await client.wait_frame(paused["frame"])  # published before the next change is applied
@@ -47,14 +52,14 @@ async def drive(url, received):
         await client.step(6, wait=True)
         await client.snapshot("mid")
         await client.resume()
-        await asyncio.sleep(0.15)
+        await run_frames(client, 9)
         await client.restore("mid")
         await client.set_integrator("dopri5", tolerance=1e-5)
         cloth = await client.add_cloth(nx=12, ny=10, origin=[1.2, 0.5, 0], pins="top_edge", material="knit")
-        await asyncio.sleep(0.15)
+        await run_frames(client, 9)
         await client.remove_cloth(cloth)
         await client.load_scene("slide")  # by name: the log keeps the scene itself
-        await asyncio.sleep(0.3)
+        await run_frames(client, 18)
         await client.pause()
         keeper.cancel()
 
