@@ -38,6 +38,65 @@ TEST(Health, NonFiniteStateIsReportedNotPropagated) {
   }
 }
 
+// The speed check after each step sees the free particles (whose speeds the fixed-step methods
+// note as they write them, when no obstacle can touch the cloth) and the pinned ones (moving at
+// their prescribed velocity), and measures the same speed with no obstacle, with one culled and
+// with one whose bounds overlap the cloth's (the check's own pass), for every method.
+TEST(Health, TheSpeedCheckSeesFreeAndPinnedParticlesWhateverTheObstacles) {
+  enum class Fast { none, free, pinned };
+  enum class Nearby { nothing, culled, overlapping };
+  struct Outcome {
+    bool diverged = false;
+    std::string reason;
+  };
+  const auto run = [](Method method, Fast fast, Nearby nearby) {
+    Simulation sim;
+    const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
+    Stepping stepping;
+    stepping.method = method;
+    sim.set_stepping(stepping);
+    HealthLimits limits;
+    limits.max_speed = 5.0;  // m/s
+    sim.set_health_limits(limits);
+    const Field3 x = sim.positions(id);
+    const Vec3 top_corner = x.colwise().maxCoeff().transpose();
+    if (nearby != Nearby::nothing) {
+      // Beyond the cloth's top corner: its bounds overlap the cloth's box unless moved away, and
+      // no particle comes within its radius.
+      Obstacle sphere;
+      sphere.radius = 0.25;
+      sphere.center = top_corner + Vec3(0.2, 0.2, 0.0) + (nearby == Nearby::culled ? Vec3(0.0, 0.0, 5.0) : Vec3::Zero());
+      sim.add_obstacle(sphere);
+    }
+    Field3 v = Field3::Zero(x.rows(), 3);
+    if (fast == Fast::free) v.rowwise() = Eigen::RowVector3d(4.0, 0.0, 4.0).array();  // 5.66 m/s, the whole cloth
+    sim.set_state(id, x, v);
+    if (fast == Fast::pinned) {
+      const int corner = sim.pins(id).front().particle;
+      sim.pin(id, corner, x.row(corner).transpose(), Vec3(0.0, 0.0, 6.0));
+    }
+    sim.advance(1.0 / 60.0);
+    const WorkCounters& counters = sim.counters();
+    EXPECT_EQ(counters.obstacles_culled > 0, nearby == Nearby::culled);
+    EXPECT_EQ(counters.collision_tests > 0, nearby == Nearby::overlapping);
+    return Outcome{sim.health(id).diverged, sim.health(id).reason};
+  };
+  for (Method method : all_methods()) {
+    for (Fast fast : {Fast::none, Fast::free, Fast::pinned}) {
+      const Outcome alone = run(method, fast, Nearby::nothing);
+      EXPECT_EQ(alone.diverged, fast != Fast::none) << method_name(method);
+      if (fast != Fast::none) {
+        EXPECT_EQ(alone.reason.rfind("speed ", 0), 0u) << alone.reason;
+      }
+      for (Nearby nearby : {Nearby::culled, Nearby::overlapping}) {
+        const Outcome with = run(method, fast, nearby);
+        EXPECT_EQ(with.diverged, alone.diverged) << method_name(method);
+        EXPECT_EQ(with.reason, alone.reason) << method_name(method);
+      }
+    }
+  }
+}
+
 TEST(Health, RestoreLastGoodPutsMovingPinsBack) {
   Simulation sim;
   const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));

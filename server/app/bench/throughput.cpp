@@ -9,6 +9,13 @@
 // frame the state is saved, and every 64 frames (every frame for explicit Euler, unstable at
 // this h) it is restored outside the timed region, so every batch measures the same motion.
 //
+// Timing: batches of 8 frames, the 1-thread and the 2-thread simulation taking turns, until
+// each has been timed for the case's budget and at least kMinBatches times. A busy machine
+// (other processes, a virtual machine's neighbours) only ever adds time, so the cost is the
+// best batch's; the median batch is reported beside it to show the spread. Taking turns puts
+// both thread counts in the same state of the machine, so their ratio is fair even when the
+// machine's speed drifts.
+//
 // The machine's ceiling: a STREAM-style triad a = b + s c over three 64 MiB arrays (24 bytes
 // per element moved), on 1 and 2 threads, best of 5. A force evaluation must at least read the
 // state (x, v: 48 bytes per particle) and write the accelerations (24 bytes); at the measured
@@ -17,6 +24,8 @@
 // floor / measured is the fraction of the memory-bound speed reached (above 1: the cloth fits
 // in cache).
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -57,63 +66,114 @@ double triad_bandwidth(int threads) {
   return best;
 }
 
+constexpr int kFramesPerBatch = 8;
+constexpr int kMinBatches = 5;
+
 struct Cost {
-  double ns_per_particle_step = 0.0;
-  double realtime_factor = 0.0;  // simulated time / wall time
+  double ns_per_particle_step = 0.0;         // the best batch's
+  double median_ns_per_particle_step = 0.0;  // the median batch's
+  double realtime_factor = 0.0;              // simulated time / wall time, of the best batch
   double evaluations_per_step = 0.0;
   double h = 0.0;  // s
 };
 
-Cost measure(Method method, int n, int threads, bool loaded, double seconds) {
-  std::unique_ptr<ThreadPool> pool;  // declared before the simulation, which uses it
-  Simulation sim;
-  ClothSpec spec = scenes::hanging_cloth(n);
-  if (loaded) spec.forces.wind = Wind{WindModel::viscous, Vec3(0.0, 0.0, 3.0), 1e-3};
-  const ClothId id = sim.add_cloth(spec);
-  if (loaded) {
-    Obstacle near, far;
-    near.center = Vec3(0.0, 0.1, 0.2);
-    near.radius = 0.25;
-    far.center = Vec3(10.0, 10.0, 10.0);
-    sim.add_obstacle(near);
-    sim.add_obstacle(far);
+// One case's simulation on a given number of threads, timed a batch at a time.
+class TimedCloth {
+ public:
+  TimedCloth(Method method, int n, int threads, bool loaded) : m_n(n) {
+    const ClothSpec spec = [&] {
+      ClothSpec s = scenes::hanging_cloth(n);
+      if (loaded) s.forces.wind = Wind{WindModel::viscous, Vec3(0.0, 0.0, 3.0), 1e-3};
+      return s;
+    }();
+    const ClothId id = m_sim.add_cloth(spec);
+    if (loaded) {
+      Obstacle near, far;
+      near.center = Vec3(0.0, 0.1, 0.2);
+      near.radius = 0.25;
+      far.center = Vec3(10.0, 10.0, 10.0);
+      m_sim.add_obstacle(near);
+      m_sim.add_obstacle(far);
+    }
+    m_sim.set_sleep(SleepSettings{false});
+    m_sim.set_health_limits(HealthLimits::unlimited());  // explicit Euler is unstable at h: keep it stepping
+    if (threads > 1) {
+      m_pool = std::make_unique<ThreadPool>(threads);
+      m_sim.set_executor(m_pool.get(), 0);
+    }
+    Stepping stepping;
+    m_sim.set_stepping(stepping);  // RK4: its estimate sets h for every method
+    stepping.method = method;
+    stepping.dt = 0.5 * m_sim.stability(id).stable_dt;
+    stepping.auto_dt = false;
+    m_sim.set_stepping(stepping);
+    m_h = stepping.dt;
+    m_sim.advance(kStepsPerFrame * m_h);  // warm-up
+    m_saved = m_sim.snapshot();
+    m_restore_interval = method == Method::explicit_euler ? 1 : 64;
+    m_frames_since_restore = m_restore_interval;
   }
-  sim.set_sleep(SleepSettings{false});
-  sim.set_health_limits(HealthLimits::unlimited());  // explicit Euler is unstable at h: keep it stepping
-  if (threads > 1) {
-    pool = std::make_unique<ThreadPool>(threads);
-    sim.set_executor(pool.get(), 0);
-  }
-  Stepping stepping;
-  sim.set_stepping(stepping);  // RK4: its estimate sets h for every method
-  stepping.method = method;
-  stepping.dt = 0.5 * sim.stability(id).stable_dt;
-  stepping.auto_dt = false;
-  sim.set_stepping(stepping);
-  const double frame = kStepsPerFrame * stepping.dt;
-  sim.advance(frame);  // warm-up
-  const auto saved = sim.snapshot();
-  const int interval = method == Method::explicit_euler ? 1 : 64;
-  double timed = 0.0;
-  std::uint64_t steps = 0, evaluations = 0;
-  double simulated = 0.0;
-  while (timed < seconds) {
-    sim.restore(*saved);
-    sim.advance(stepping.dt);  // rebuilds the caches restore() dropped, untimed
-    sim.reset_counters();
+
+  // Times one batch of frames; returns its wall time in s.
+  double batch() {
+    if (m_frames_since_restore + kFramesPerBatch > m_restore_interval) {
+      m_sim.restore(*m_saved);
+      m_sim.advance(m_h);  // rebuilds the caches restore() dropped, untimed
+      m_frames_since_restore = 0;
+    }
+    const int frames = std::min(kFramesPerBatch, m_restore_interval);
+    const WorkCounters before = m_sim.counters();
     const auto start = Clock::now();
-    for (int f = 0; f < interval; ++f) sim.advance(frame);
-    timed += std::chrono::duration<double>(Clock::now() - start).count();
-    steps += sim.counters().steps;
-    evaluations += sim.counters().force_evaluations;
-    simulated += interval * frame;
+    for (int f = 0; f < frames; ++f) m_sim.advance(kStepsPerFrame * m_h);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    m_frames_since_restore += frames;
+    const std::uint64_t steps = m_sim.counters().steps - before.steps;
+    m_total_seconds += seconds;
+    m_ns_per_particle_step.push_back(1e9 * seconds / (static_cast<double>(steps) * m_n * m_n));
+    m_realtime_factor.push_back(frames * kStepsPerFrame * m_h / seconds);
+    m_steps += steps;
+    m_evaluations += m_sim.counters().force_evaluations - before.force_evaluations;
+    return seconds;
   }
-  Cost cost;
-  cost.ns_per_particle_step = 1e9 * timed / (static_cast<double>(steps) * n * n);
-  cost.realtime_factor = simulated / timed;
-  cost.evaluations_per_step = static_cast<double>(evaluations) / static_cast<double>(steps);
-  cost.h = stepping.dt;
-  return cost;
+  double timed_seconds() const { return m_total_seconds; }
+  int batches() const { return static_cast<int>(m_ns_per_particle_step.size()); }
+
+  Cost cost() const {
+    Cost c;
+    const auto best = std::min_element(m_ns_per_particle_step.begin(), m_ns_per_particle_step.end());
+    c.ns_per_particle_step = *best;
+    c.realtime_factor = m_realtime_factor[best - m_ns_per_particle_step.begin()];
+    std::vector<double> sorted = m_ns_per_particle_step;
+    std::sort(sorted.begin(), sorted.end());
+    c.median_ns_per_particle_step = sorted[sorted.size() / 2];
+    c.evaluations_per_step = static_cast<double>(m_evaluations) / static_cast<double>(m_steps);
+    c.h = m_h;
+    return c;
+  }
+
+ private:
+  std::unique_ptr<ThreadPool> m_pool;  // declared before the simulation, which uses it
+  Simulation m_sim;
+  std::shared_ptr<const Simulation::Snapshot> m_saved;
+  int m_n = 0;
+  double m_h = 0.0;
+  int m_restore_interval = 64;
+  int m_frames_since_restore = 0;
+  double m_total_seconds = 0.0;
+  std::vector<double> m_ns_per_particle_step;  // per batch
+  std::vector<double> m_realtime_factor;       // per batch
+  std::uint64_t m_steps = 0, m_evaluations = 0;
+};
+
+// The cost on 1 and 2 threads (index 1, 2), their batches taking turns for `seconds` each.
+std::array<Cost, 3> measure(Method method, int n, bool loaded, double seconds) {
+  TimedCloth one(method, n, 1, loaded), two(method, n, 2, loaded);
+  while (one.timed_seconds() < seconds || two.timed_seconds() < seconds || one.batches() < kMinBatches ||
+         two.batches() < kMinBatches) {
+    one.batch();
+    two.batch();
+  }
+  return {Cost{}, one.cost(), two.cost()};
 }
 
 }  // namespace
@@ -123,7 +183,7 @@ SuiteResult throughput_suite(const BenchOptions& o) {
   const std::vector<int> sizes = o.quick ? std::vector<int>{16, 64, 128} : std::vector<int>{16, 32, 64, 128, 256, 512};
   const std::vector<Method> methods =
       o.quick ? std::vector<Method>{Method::symplectic_euler, Method::rk4} : all_methods();
-  const double seconds = o.quick ? 0.05 : 0.3;  // timed per case
+  const double seconds = o.quick ? 0.05 : 0.3;  // timed per case and thread count, at least
   progress(o, "throughput: memory bandwidth (triad over 3 x 64 MiB)");
   const double bandwidth[3] = {0.0, triad_bandwidth(1), triad_bandwidth(2)};
   Table ceiling("throughput_machine", "throughput: the machine's memory bandwidth (triad, best of 5)",
@@ -131,7 +191,8 @@ SuiteResult throughput_suite(const BenchOptions& o) {
   for (int t : {1, 2}) ceiling.add({static_cast<long>(t), bandwidth[t] / 1e9});
 
   Table table("throughput",
-              "throughput: ns per particle-step (h = half of RK4's stable step; loaded = wind and two spheres)",
+              "throughput: ns per particle-step, best and median batch (h = half of RK4's stable step; loaded = wind "
+              "and two spheres)",
               {{"method"},
                {"n"},
                {"particles"},
@@ -139,13 +200,14 @@ SuiteResult throughput_suite(const BenchOptions& o) {
                {"scene"},
                {"h_s", 3},
                {"ns_per_particle_step", 3},
+               {"median_ns_per_particle_step", 3},
                {"realtime_factor", 3},
                {"speedup_2t", 3},
                {"memory_floor_fraction", 2}});
   Plot plot("throughput", "cost per particle-step (plain scene; dashed: 2 threads)", "particles",
             "ns per particle-step");
   nlohmann::json figures = nlohmann::json::object();
-  const int total = static_cast<int>(sizes.size() * methods.size() * 4);
+  const int total = static_cast<int>(sizes.size() * methods.size() * 2);
   int done = 0;
   for (Method method : methods) {
     Series one(std::string(method_name(method)) + " 1t"), two(std::string(method_name(method)) + " 2t", true, true);
@@ -153,18 +215,15 @@ SuiteResult throughput_suite(const BenchOptions& o) {
     std::vector<double> particles, wall_per_step;
     for (int n : sizes) {
       for (bool loaded : {false, true}) {
-        Cost by_threads[3];
-        for (int threads : {1, 2}) {
-          progress(o, "throughput: %s %d x %d, %d thread(s), %s (%d/%d)", std::string(method_name(method)).c_str(), n,
-                   n, threads, loaded ? "loaded" : "plain", ++done, total);
-          by_threads[threads] = measure(method, n, threads, loaded, seconds);
-        }
+        progress(o, "throughput: %s %d x %d, 1 and 2 threads, %s (%d/%d)", std::string(method_name(method)).c_str(), n,
+                 n, loaded ? "loaded" : "plain", ++done, total);
+        const std::array<Cost, 3> by_threads = measure(method, n, loaded, seconds);
         for (int threads : {1, 2}) {
           const Cost& c = by_threads[threads];
           const double floor_ns = 1e9 * kBytesPerEvaluation * c.evaluations_per_step / bandwidth[threads];
           table.add({std::string(method_name(method)), static_cast<long>(n), static_cast<long>(n) * n,
                      static_cast<long>(threads), std::string(loaded ? "loaded" : "plain"), c.h, c.ns_per_particle_step,
-                     c.realtime_factor,
+                     c.median_ns_per_particle_step, c.realtime_factor,
                      threads == 2 ? by_threads[1].ns_per_particle_step / c.ns_per_particle_step : NAN,
                      floor_ns / c.ns_per_particle_step});
         }
@@ -179,6 +238,8 @@ SuiteResult throughput_suite(const BenchOptions& o) {
             figures["rk4_128"] = {
                 {"ns_per_particle_step_1t", by_threads[1].ns_per_particle_step},
                 {"ns_per_particle_step_2t", by_threads[2].ns_per_particle_step},
+                {"median_ns_per_particle_step_1t", by_threads[1].median_ns_per_particle_step},
+                {"median_ns_per_particle_step_2t", by_threads[2].median_ns_per_particle_step},
                 {"speedup_2t", by_threads[1].ns_per_particle_step / by_threads[2].ns_per_particle_step}};
         }
       }

@@ -240,6 +240,23 @@ struct Simulation::World {
         if (cull) ++counters.obstacles_culled;
       }
     }
+    // Without contacts, the speeds the step noted as it wrote each row (free particles) and the
+    // pins' prescribed velocities are all the check needs.
+    const bool speeds_noted = e.ws.row_speeds_valid && !any_touch;
+    e.ws.row_speeds_valid = false;
+    if (speeds_noted) {
+      double max_speed2 = 0.0;
+      bool finite = true;
+      for (int j = 0; j < ny; ++j) {
+        max_speed2 = std::max(max_speed2, e.ws.row_speed2[j]);
+        finite = finite && e.ws.row_finite[j];
+      }
+      for (const Pin& pin : d.pins) {
+        const Vec3& u = pin.velocity;
+        max_speed2 = std::max(max_speed2, (u.x() * u.x() + u.y() * u.y()) + u.z() * u.z());
+      }
+      return check_speed(d, max_speed2, finite, t_end);
+    }
     auto check_rows = [&](int t) {
       const auto [r0, r1] = detail::band_rows(t, bands, ny);
       BandResult& r = e.bands[t];
@@ -289,6 +306,12 @@ struct Simulation::World {
       contacts += r.contacts;
     }
     if (contacts > 0) e.ws.invalidate();  // the cached accelerations no longer match (x, v)
+    return check_speed(d, max_speed2, finite, t_end);
+  }
+
+  // Records the cloth's largest speed after a step; false (a divergence) if it is not finite or
+  // above the limit.
+  bool check_speed(ClothData& d, double max_speed2, bool finite, double t_end) {
     d.max_speed = std::sqrt(max_speed2);
     if (!finite) return diverge(d, t_end, "non-finite velocity");
     if (d.max_speed > limits.max_speed) {

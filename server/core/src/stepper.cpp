@@ -61,6 +61,9 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
   }
   row_sums.assign(ny, 0.0);
   row_updates.assign(ny, 0);
+  row_speed2.assign(ny, 0.0);
+  row_finite.assign(ny, 1);
+  row_speeds_valid = false;
   if (!verlet) accel_valid = false;
   if (!dopri5) fsal_valid = false;
 }
@@ -93,6 +96,23 @@ void for_updated_runs(const StepContext& ctx, F&& f) {
     }
   };
   parallel_for(ctx.executor, ctx.bands, task);
+}
+
+// Notes the largest squared speed |v|^2 = (v_x^2 + v_y^2) + v_z^2 of row j's free particles in
+// the field v and whether every one is finite (see Workspace::row_speed2).
+void note_row_speeds(const StepContext& ctx, Workspace& ws, const MutableFieldView& v, int j) {
+  using Row = Eigen::Map<const Eigen::ArrayXd>;
+  const long o = static_cast<long>(j) * ctx.model.nx;
+  double top = 0.0;
+  bool finite = true;
+  ctx.spans.for_row(j, [&](int i0, int i1) {
+    const Row vx(v.c[0] + o + i0, i1 - i0), vy(v.c[1] + o + i0, i1 - i0), vz(v.c[2] + o + i0, i1 - i0);
+    const auto speed2 = (vx.square() + vy.square()) + vz.square();
+    top = std::max(top, speed2.maxCoeff());
+    finite = finite && speed2.allFinite();
+  });
+  ws.row_speed2[j] = top;
+  ws.row_finite[j] = finite;
 }
 
 // Puts each pinned particle where its prescribed motion has it tau seconds into the step.
@@ -130,8 +150,8 @@ void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
 // A band of rows [r0, r1) runs stage s over [r0 - 2 (4 - s), r1 + 2 (4 - s)), recomputing the
 // rows its neighbours own, so bands need no synchronisation and every row's arithmetic is the
 // same whatever the banding.
-void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Field3& v, Field3& x_out, Field3& v_out,
-              long* ws_updates, double h, int r0, int r1) {
+void rk4_band(const StepContext& ctx, Rk4Band& band, Workspace& ws, const Field3& x, const Field3& v, double h, int r0,
+              int r1) {
   using R = Rk4Band;
   const ClothModel& m = ctx.model;
   const int nx = m.nx;
@@ -147,8 +167,8 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
     next[s] = std::max(0, r0 - 2 * (4 - s));
     end[s] = std::min(ny, r1 + 2 * (4 - s));
   }
-  const MutableFieldView xo = mutable_view(x_out);
-  const MutableFieldView vo = mutable_view(v_out);
+  const MutableFieldView xo = mutable_view(ws.x_out);
+  const MutableFieldView vo = mutable_view(ws.v_out);
   const double half = h / 2.0;
   const double x_weight = h * h / 6.0;
   const double v_weight = h / 6.0;
@@ -197,12 +217,13 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
               xf[i] = xr[i] + h * vr[i] + x_weight * ((a1[i] + a2[i]) + a3[i]);
               vf[i] = vr[i] + v_weight * (((a1[i] + 2.0 * a2[i]) + 2.0 * a3[i]) + a[i]);
             }
-            if (c == 0) ws_updates[q] += i1 - i0;
+            if (c == 0) ws.row_updates[q] += i1 - i0;
           });
           break;
         }
       }
     }
+    if (s == 4) note_row_speeds(ctx, ws, vo, q);  // the row is still in cache
     if (s < 4) {  // the next stage sees pinned particles on their prescribed paths
       const R::Ring xn = s == 1 ? R::kX2 : s == 2 ? R::kX3 : R::kX4;
       const R::Ring vn = s == 1 ? R::kV2 : s == 2 ? R::kV3 : R::kV4;
@@ -230,9 +251,10 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, const Field3& x, const Fiel
 void step_rk4(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
   auto task = [&](int t) {
     const auto [r0, r1] = band_rows(t, ctx.bands, ctx.model.ny);
-    rk4_band(ctx, ws.rk4[t], x, v, ws.x_out, ws.v_out, ws.row_updates.data(), h, r0, r1);
+    rk4_band(ctx, ws.rk4[t], ws, x, v, h, r0, r1);
   };
   parallel_for(ctx.executor, ctx.bands, task);
+  ws.row_speeds_valid = true;
   ctx.counters.force_evaluations += 4;
   if (runs_wind(ctx.model)) ctx.counters.wind_evaluations += 4;
   finish_step(ctx, ws, x, v, h);
@@ -258,8 +280,10 @@ void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, dou
       }
       ws.row_updates[j] += i1 - i0;
     });
+    note_row_speeds(ctx, ws, vo, j);
   };
   evaluate(ctx, ws, x, v, sink);
+  ws.row_speeds_valid = true;
   finish_step(ctx, ws, x, v, h);
 }
 
@@ -302,9 +326,11 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
       }
       ws.row_updates[j] += i1 - i0;
     });
+    note_row_speeds(ctx, ws, vo, j);
     store(j, a);
   };
   evaluate(ctx, ws, ws.x_out, ws.v_pred, kick);
+  ws.row_speeds_valid = true;
   finish_step(ctx, ws, x, v, h);
   ws.accel_valid = true;
 }

@@ -90,6 +90,12 @@ struct Workspace {
   std::vector<Rk4Band> rk4;            // one per band, rk4 only
   std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order
   std::vector<long> row_updates;       // particles the integrator updated in each row this step
+  // The fixed-step methods note, as they write each row of the new velocities, the largest
+  // squared speed of the row's free particles (m^2/s^2) and whether all are finite, so that the
+  // health check after a step without contacts needs no pass of its own.
+  std::vector<double> row_speed2;
+  std::vector<char> row_finite;
+  bool row_speeds_valid = false;  // set by the step that filled them, cleared by their reader
 
   // Sizes every buffer for the lattice, band count and method. Buffers that keep their size keep
   // their contents, so the cached accelerations survive a change of band count.
