@@ -8,10 +8,13 @@ endforeach()
 # drape bench SUITE --quick, one ctest test per test method of test_bench.py (one per suite) so
 # that `ctest -j` spreads them (4-35 s each, about 90 s in all): in the Release build only
 # (label bench).
-file(STRINGS test_bench.py bench_methods REGEX "^    def test_[a-z_]+\\(self\\):")
-list(TRANSFORM bench_methods REPLACE "^    def test_([a-z_]+).*" "\\1")
-if(NOT bench_methods)
-  message(FATAL_ERROR "no test method found in test_bench.py")
+file(STRINGS test_bench.py bench_defs REGEX "^ +def test_")
+file(STRINGS test_bench.py bench_methods REGEX "^    def test_[A-Za-z0-9_]+\\(self\\)")
+list(TRANSFORM bench_methods REPLACE "^    def test_([A-Za-z0-9_]+).*" "\\1")
+list(LENGTH bench_defs defs_count)
+list(LENGTH bench_methods methods_count)
+if(methods_count EQUAL 0 OR NOT methods_count EQUAL defs_count)
+  message(FATAL_ERROR "test_bench.py: ${defs_count} test methods, ${methods_count} understood as Bench.test_NAME(self)")
 endif()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS test_bench.py)  # a new method: reconfigure
 foreach(suite ${bench_methods})

@@ -90,8 +90,6 @@ class Bench(unittest.TestCase):
         rows = suite["tables"]["throughput"]
         self.assertEqual(len(rows), 3 * 2 * 2 * 2)  # quick: 3 sizes, 2 methods, 1 and 2 threads, plain and loaded
         self.assertTrue(all(r["ns_per_particle_step"] > 0 and r["realtime_factor"] > 0 for r in rows))
-        # the cost is the best batch's, the median batch's beside it
-        self.assertTrue(all(r["ns_per_particle_step"] <= r["median_ns_per_particle_step"] for r in rows))
         self.assertEqual({r["n"] for r in rows}, {16, 64, 128})
         # the same step h for every method and thread count of a scene: half of RK4's estimate
         for n in (16, 64, 128):

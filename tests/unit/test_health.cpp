@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "drape/core/scenes.hpp"
 #include "test_support.hpp"
+#include "thread_pool.hpp"
 
 namespace drape {
 namespace {
@@ -38,61 +41,96 @@ TEST(Health, NonFiniteStateIsReportedNotPropagated) {
   }
 }
 
-// The speed check after each step sees the free particles (whose speeds the fixed-step methods
-// note as they write them, when no obstacle can touch the cloth) and the pinned ones (moving at
-// their prescribed velocity), and measures the same speed with no obstacle, with one culled and
-// with one whose bounds overlap the cloth's (the check's own pass), for every method.
-TEST(Health, TheSpeedCheckSeesFreeAndPinnedParticlesWhateverTheObstacles) {
-  enum class Fast { none, free, pinned };
+// The speed check after each step sees every free particle (whose speeds the fixed-step
+// methods note as they write each row, when no obstacle can touch the cloth) and every pinned
+// one (moving at its prescribed velocity), on two threads (two bands of rows), and measures the
+// same with no obstacle, with one culled and with one whose bounds overlap the cloth's (the
+// check's own pass after the contacts), for every method.
+TEST(Health, TheSpeedCheckSeesEveryParticleWhateverTheObstacles) {
+  constexpr int kN = 12;
+  constexpr double kLimit = 5.0;  // m/s
   enum class Nearby { nothing, culled, overlapping };
   struct Outcome {
     bool diverged = false;
     std::string reason;
+    std::uint64_t steps = 0;  // taken until the check caught it
   };
-  const auto run = [](Method method, Fast fast, Nearby nearby) {
+  // `fast`: the particle made fast (-1: none), with velocity u; pinned particles keep their pin
+  // and get u as their prescribed velocity.
+  const auto run = [](Method method, int fast, const Vec3& u, Nearby nearby, bool undamped) {
+    ThreadPool pool(2);
     Simulation sim;
-    const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
+    // Undamped, with symplectic Euler (which reads only positions), a pin's velocity reaches no
+    // other particle within the step whose check must catch it.
+    ClothSpec spec = scenes::hanging_cloth(kN);
+    if (undamped) {
+      spec.material.structural.damping = spec.material.shear.damping = spec.material.flex.damping = 0.0;
+      spec.forces.damping = 0.0;
+    }
+    const ClothId id = sim.add_cloth(spec);
+    sim.set_executor(&pool, 0);
     Stepping stepping;
     stepping.method = method;
     sim.set_stepping(stepping);
     HealthLimits limits;
-    limits.max_speed = 5.0;  // m/s
+    limits.max_speed = kLimit;
     sim.set_health_limits(limits);
     const Field3 x = sim.positions(id);
-    const Vec3 top_corner = x.colwise().maxCoeff().transpose();
     if (nearby != Nearby::nothing) {
       // Beyond the cloth's top corner: its bounds overlap the cloth's box unless moved away, and
       // no particle comes within its radius.
       Obstacle sphere;
       sphere.radius = 0.25;
+      const Vec3 top_corner = x.colwise().maxCoeff().transpose().matrix();
       sphere.center = top_corner + Vec3(0.2, 0.2, 0.0) + (nearby == Nearby::culled ? Vec3(0.0, 0.0, 5.0) : Vec3::Zero());
       sim.add_obstacle(sphere);
     }
-    Field3 v = Field3::Zero(x.rows(), 3);
-    if (fast == Fast::free) v.rowwise() = Eigen::RowVector3d(4.0, 0.0, 4.0).array();  // 5.66 m/s, the whole cloth
-    sim.set_state(id, x, v);
-    if (fast == Fast::pinned) {
-      const int corner = sim.pins(id).front().particle;
-      sim.pin(id, corner, x.row(corner).transpose(), Vec3(0.0, 0.0, 6.0));
+    const std::vector<Pin> pins = sim.pins(id);
+    const auto pin = std::find_if(pins.begin(), pins.end(), [&](const Pin& p) { return p.particle == fast; });
+    if (pin != pins.end()) {
+      sim.pin(id, fast, pin->position, u);
+    } else if (fast >= 0) {
+      Field3 v = Field3::Zero(x.rows(), 3);
+      v.row(fast) = u.transpose().array();
+      sim.set_state(id, x, v);
     }
     sim.advance(1.0 / 60.0);
     const WorkCounters& counters = sim.counters();
-    EXPECT_EQ(counters.obstacles_culled > 0, nearby == Nearby::culled);
-    EXPECT_EQ(counters.collision_tests > 0, nearby == Nearby::overlapping);
-    return Outcome{sim.health(id).diverged, sim.health(id).reason};
+    // Which pass ran, unless non-finite positions left the cloth without bounds (or dopri5
+    // refused the non-finite step before any check).
+    if (counters.steps > 0 && sim.positions(id).allFinite()) {
+      EXPECT_EQ(counters.obstacles_culled > 0, nearby == Nearby::culled);
+      EXPECT_EQ(counters.collision_tests > 0, nearby == Nearby::overlapping);
+    }
+    return Outcome{sim.health(id).diverged, sim.health(id).reason, counters.steps};
   };
+  const auto check = [&](Method method, int fast, const Vec3& u, const char* expected, bool undamped = false) {
+    const Outcome alone = run(method, fast, u, Nearby::nothing, undamped);
+    EXPECT_EQ(alone.diverged, expected != nullptr) << method_name(method) << " particle " << fast;
+    if (expected != nullptr) {
+      EXPECT_EQ(alone.reason.rfind(expected, 0), 0u) << method_name(method) << " particle " << fast << ": " << alone.reason;
+      EXPECT_LE(alone.steps, 1u) << method_name(method) << " particle " << fast;  // caught by the first step's check
+    }
+    for (Nearby nearby : {Nearby::culled, Nearby::overlapping}) {
+      const Outcome with = run(method, fast, u, nearby, undamped);
+      EXPECT_EQ(with.diverged, alone.diverged) << method_name(method) << " particle " << fast;
+      EXPECT_EQ(with.reason, alone.reason) << method_name(method) << " particle " << fast;
+    }
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (Method method : all_methods()) {
-    for (Fast fast : {Fast::none, Fast::free, Fast::pinned}) {
-      const Outcome alone = run(method, fast, Nearby::nothing);
-      EXPECT_EQ(alone.diverged, fast != Fast::none) << method_name(method);
-      if (fast != Fast::none) {
-        EXPECT_EQ(alone.reason.rfind("speed ", 0), 0u) << alone.reason;
-      }
-      for (Nearby nearby : {Nearby::culled, Nearby::overlapping}) {
-        const Outcome with = run(method, fast, nearby);
-        EXPECT_EQ(with.diverged, alone.diverged) << method_name(method);
-        EXPECT_EQ(with.reason, alone.reason) << method_name(method);
-      }
+    check(method, -1, Vec3::Zero(), nullptr);
+    // One fast free particle in each row, both bands and the rows by their boundary among them:
+    // 100 m/s, far above the limit after any one step.
+    for (int j = 0; j < kN; ++j) check(method, j * kN + kN / 2, Vec3(60.0, 0.0, 80.0), "speed ");
+    const std::vector<Pin> pins = [] {
+      Simulation sim;
+      return sim.pins(sim.add_cloth(scenes::hanging_cloth(kN)));
+    }();
+    ASSERT_FALSE(pins.empty());
+    for (const Pin& pin : pins) {
+      check(method, pin.particle, Vec3(0.0, 0.0, 6.0), "speed ");
+      check(method, pin.particle, Vec3(0.0, nan, 0.0), "non-finite", true);
     }
   }
 }

@@ -6,15 +6,17 @@
 // drape_core_bench does), in frames of 8 steps; dopri5 (tolerance 1e-6) adapts its step and is
 // counted per accepted step. "loaded" adds viscous wind and two spheres below the cloth (one
 // overlapping it, so its particles are tested, and one far away, culled). After one warm-up
-// frame the state is saved, and every 64 frames (every frame for explicit Euler, unstable at
-// this h) it is restored outside the timed region, so every batch measures the same motion.
+// frame the state is saved; before every batch it is restored and stepped once, outside the
+// timed region (restore() drops the cached accelerations and the next step rebuilds them), so
+// every batch does the same work on the same motion.
 //
-// Timing: batches of 8 frames, the 1-thread and the 2-thread simulation taking turns, until
-// each has been timed for the case's budget and at least kMinBatches times. A busy machine
-// (other processes, a virtual machine's neighbours) only ever adds time, so the cost is the
-// best batch's; the median batch is reported beside it to show the spread. Taking turns puts
-// both thread counts in the same state of the machine, so their ratio is fair even when the
-// machine's speed drifts.
+// Timing: batches of 8 frames (1 for explicit Euler, unstable at this h: a longer run would
+// time arithmetic on overflowing numbers), the 1-thread and the 2-thread simulation taking
+// turns, until each has been timed for the case's budget and at least kMinBatches times. A
+// busy machine (other processes, a virtual machine's neighbours) only ever adds time to the
+// same work, so the cost is the best batch's; the median batch is reported beside it to show
+// the spread. Taking turns puts both thread counts in the same state of the machine, so their
+// ratio is fair even when the machine's speed drifts.
 //
 // The machine's ceiling: a STREAM-style triad a = b + s c over three 64 MiB arrays (24 bytes
 // per element moved), on 1 and 2 threads, best of 5. A force evaluation must at least read the
@@ -110,30 +112,23 @@ class TimedCloth {
     m_h = stepping.dt;
     m_sim.advance(kStepsPerFrame * m_h);  // warm-up
     m_saved = m_sim.snapshot();
-    m_restore_interval = method == Method::explicit_euler ? 1 : 64;
-    m_frames_since_restore = m_restore_interval;
+    m_frames = method == Method::explicit_euler ? 1 : kFramesPerBatch;
   }
 
-  // Times one batch of frames; returns its wall time in s.
-  double batch() {
-    if (m_frames_since_restore + kFramesPerBatch > m_restore_interval) {
-      m_sim.restore(*m_saved);
-      m_sim.advance(m_h);  // rebuilds the caches restore() dropped, untimed
-      m_frames_since_restore = 0;
-    }
-    const int frames = std::min(kFramesPerBatch, m_restore_interval);
+  // Times one batch of frames from the saved state.
+  void batch() {
+    m_sim.restore(*m_saved);
+    m_sim.advance(m_h);  // rebuilds the caches restore() dropped, untimed
     const WorkCounters before = m_sim.counters();
     const auto start = Clock::now();
-    for (int f = 0; f < frames; ++f) m_sim.advance(kStepsPerFrame * m_h);
+    for (int f = 0; f < m_frames; ++f) m_sim.advance(kStepsPerFrame * m_h);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    m_frames_since_restore += frames;
     const std::uint64_t steps = m_sim.counters().steps - before.steps;
     m_total_seconds += seconds;
     m_ns_per_particle_step.push_back(1e9 * seconds / (static_cast<double>(steps) * m_n * m_n));
-    m_realtime_factor.push_back(frames * kStepsPerFrame * m_h / seconds);
+    m_realtime_factor.push_back(m_frames * kStepsPerFrame * m_h / seconds);
     m_steps += steps;
     m_evaluations += m_sim.counters().force_evaluations - before.force_evaluations;
-    return seconds;
   }
   double timed_seconds() const { return m_total_seconds; }
   int batches() const { return static_cast<int>(m_ns_per_particle_step.size()); }
@@ -145,7 +140,9 @@ class TimedCloth {
     c.realtime_factor = m_realtime_factor[best - m_ns_per_particle_step.begin()];
     std::vector<double> sorted = m_ns_per_particle_step;
     std::sort(sorted.begin(), sorted.end());
-    c.median_ns_per_particle_step = sorted[sorted.size() / 2];
+    const std::size_t middle = sorted.size() / 2;
+    c.median_ns_per_particle_step =
+        sorted.size() % 2 == 1 ? sorted[middle] : 0.5 * (sorted[middle - 1] + sorted[middle]);
     c.evaluations_per_step = static_cast<double>(m_evaluations) / static_cast<double>(m_steps);
     c.h = m_h;
     return c;
@@ -157,8 +154,7 @@ class TimedCloth {
   std::shared_ptr<const Simulation::Snapshot> m_saved;
   int m_n = 0;
   double m_h = 0.0;
-  int m_restore_interval = 64;
-  int m_frames_since_restore = 0;
+  int m_frames = kFramesPerBatch;  // per batch
   double m_total_seconds = 0.0;
   std::vector<double> m_ns_per_particle_step;  // per batch
   std::vector<double> m_realtime_factor;       // per batch

@@ -18,8 +18,6 @@ constexpr double kMostAlignmentTolerance = 1.25;
 
 // Per-band results of the pass that follows every step.
 struct BandResult {
-  double max_speed2 = 0.0;  // m^2/s^2, largest squared speed in the band
-  bool finite = true;
   std::uint64_t tests = 0;  // particle-obstacle tests
   std::uint64_t contacts = 0;
   Aabb box;
@@ -240,72 +238,66 @@ struct Simulation::World {
         if (cull) ++counters.obstacles_culled;
       }
     }
-    // Without contacts, the speeds the step noted as it wrote each row (free particles) and the
-    // pins' prescribed velocities are all the check needs.
+    // Without contacts, the speeds the step noted as it wrote each row are still those of the
+    // state; otherwise they are noted here, after the contacts, band by band.
     const bool speeds_noted = e.ws.row_speeds_valid && !any_touch;
     e.ws.row_speeds_valid = false;
-    if (speeds_noted) {
-      double max_speed2 = 0.0;
-      bool finite = true;
-      for (int j = 0; j < ny; ++j) {
-        max_speed2 = std::max(max_speed2, e.ws.row_speed2[j]);
-        finite = finite && e.ws.row_finite[j];
-      }
-      for (const Pin& pin : d.pins) {
-        const Vec3& u = pin.velocity;
-        max_speed2 = std::max(max_speed2, (u.x() * u.x() + u.y() * u.y()) + u.z() * u.z());
-      }
-      return check_speed(d, max_speed2, finite, t_end);
-    }
-    auto check_rows = [&](int t) {
-      const auto [r0, r1] = detail::band_rows(t, bands, ny);
-      BandResult& r = e.bands[t];
-      r.tests = 0;
-      r.contacts = 0;
-      // Obstacles in id order. A culled one cannot hold a particle that is still inside the
-      // cloth's box, only one that an earlier contact of this pass has moved: it is tested
-      // then, so that culling changes nothing.
-      if (any_touch) {
-        for (int j = r0; j < r1; ++j) {
-          e.spans.for_row(j, [&](int i0, int i1) {
-            for (int p = j * nx + i0; p < j * nx + i1; ++p) {
-              bool moved = false;
-              for (std::size_t k = 0; k < placed.size(); ++k) {
-                if (culled[k] && !moved) continue;
-                const Obstacle& o = placed[k];
-                ++r.tests;
-                const Vec3 position = d.x.row(p).transpose();
-                if (auto hit = penetration(o, position)) {
-                  Vec3 x = position;
-                  Vec3 v = d.v.row(p).transpose();
-                  detail::resolve_contact(o, *hit, e.ws.x_out.row(p).transpose(), h, x, v);
-                  d.x.row(p) = x.transpose().array();
-                  d.v.row(p) = v.transpose().array();
-                  ++r.contacts;
-                  moved = true;
+    if (!speeds_noted) {
+      const detail::MutableFieldView v = detail::mutable_view(d.v);
+      auto check_rows = [&](int t) {
+        const auto [r0, r1] = detail::band_rows(t, bands, ny);
+        BandResult& r = e.bands[t];
+        r.tests = 0;
+        r.contacts = 0;
+        // Obstacles in id order. A culled one cannot hold a particle that is still inside the
+        // cloth's box, only one that an earlier contact of this pass has moved: it is tested
+        // then, so that culling changes nothing.
+        if (any_touch) {
+          for (int j = r0; j < r1; ++j) {
+            e.spans.for_row(j, [&](int i0, int i1) {
+              for (int p = j * nx + i0; p < j * nx + i1; ++p) {
+                bool moved = false;
+                for (std::size_t k = 0; k < placed.size(); ++k) {
+                  if (culled[k] && !moved) continue;
+                  const Obstacle& o = placed[k];
+                  ++r.tests;
+                  const Vec3 position = d.x.row(p).transpose();
+                  if (auto hit = penetration(o, position)) {
+                    Vec3 x = position;
+                    Vec3 u = d.v.row(p).transpose();
+                    detail::resolve_contact(o, *hit, e.ws.x_out.row(p).transpose(), h, x, u);
+                    d.x.row(p) = x.transpose().array();
+                    d.v.row(p) = u.transpose().array();
+                    ++r.contacts;
+                    moved = true;
+                  }
                 }
               }
-            }
-          });
+            });
+          }
         }
+        for (int j = r0; j < r1; ++j) detail::note_row_speeds(e.spans, nx, v, j, e.ws);
+      };
+      parallel_for(executor, bands, check_rows);
+      std::uint64_t contacts = 0;
+      for (const BandResult& r : e.bands) {
+        counters.collision_tests += r.tests;
+        contacts += r.contacts;
       }
-      const Eigen::Index begin = static_cast<Eigen::Index>(r0) * nx;
-      const Eigen::Index count = static_cast<Eigen::Index>(r1 - r0) * nx;
-      const auto speed2 = d.v.middleRows(begin, count).square().rowwise().sum();
-      r.max_speed2 = speed2.maxCoeff();
-      r.finite = speed2.allFinite();
-    };
-    parallel_for(executor, bands, check_rows);
+      if (contacts > 0) e.ws.invalidate();  // the cached accelerations no longer match (x, v)
+    }
+    // The free particles' rows, then the pinned ones at their prescribed velocities.
     double max_speed2 = 0.0;
     bool finite = true;
-    std::uint64_t contacts = 0;
-    for (const BandResult& r : e.bands) {
-      max_speed2 = std::max(max_speed2, r.max_speed2);
-      finite = finite && r.finite;
-      counters.collision_tests += r.tests;
-      contacts += r.contacts;
+    for (int j = 0; j < ny; ++j) {
+      max_speed2 = std::max(max_speed2, e.ws.row_speed2[j]);
+      finite = finite && e.ws.row_finite[j];
     }
-    if (contacts > 0) e.ws.invalidate();  // the cached accelerations no longer match (x, v)
+    for (const Pin& pin : d.pins) {
+      const Vec3& u = pin.velocity;
+      max_speed2 = std::max(max_speed2, detail::squared_speed(u.x(), u.y(), u.z()));
+      finite = finite && u.allFinite();
+    }
     return check_speed(d, max_speed2, finite, t_end);
   }
 

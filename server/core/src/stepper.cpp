@@ -68,6 +68,21 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
   if (!dopri5) fsal_valid = false;
 }
 
+void note_row_speeds(const FreeSpans& spans, int nx, const MutableFieldView& v, int j, Workspace& ws) {
+  using Row = Eigen::Map<const Eigen::ArrayXd>;
+  const long o = static_cast<long>(j) * nx;
+  double top = 0.0;
+  bool finite = true;
+  spans.for_row(j, [&](int i0, int i1) {
+    const Row vx(v.c[0] + o + i0, i1 - i0), vy(v.c[1] + o + i0, i1 - i0), vz(v.c[2] + o + i0, i1 - i0);
+    const auto speed2 = squared_speed(vx, vy, vz);
+    top = std::max(top, speed2.maxCoeff());
+    finite = finite && speed2.allFinite();
+  });
+  ws.row_speed2[j] = top;
+  ws.row_finite[j] = finite;
+}
+
 namespace {
 
 // Runs the force kernel on the state (x, v) over every band; sink(j, a) receives each row's
@@ -96,23 +111,6 @@ void for_updated_runs(const StepContext& ctx, F&& f) {
     }
   };
   parallel_for(ctx.executor, ctx.bands, task);
-}
-
-// Notes the largest squared speed |v|^2 = (v_x^2 + v_y^2) + v_z^2 of row j's free particles in
-// the field v and whether every one is finite (see Workspace::row_speed2).
-void note_row_speeds(const StepContext& ctx, Workspace& ws, const MutableFieldView& v, int j) {
-  using Row = Eigen::Map<const Eigen::ArrayXd>;
-  const long o = static_cast<long>(j) * ctx.model.nx;
-  double top = 0.0;
-  bool finite = true;
-  ctx.spans.for_row(j, [&](int i0, int i1) {
-    const Row vx(v.c[0] + o + i0, i1 - i0), vy(v.c[1] + o + i0, i1 - i0), vz(v.c[2] + o + i0, i1 - i0);
-    const auto speed2 = (vx.square() + vy.square()) + vz.square();
-    top = std::max(top, speed2.maxCoeff());
-    finite = finite && speed2.allFinite();
-  });
-  ws.row_speed2[j] = top;
-  ws.row_finite[j] = finite;
 }
 
 // Puts each pinned particle where its prescribed motion has it tau seconds into the step.
@@ -223,7 +221,7 @@ void rk4_band(const StepContext& ctx, Rk4Band& band, Workspace& ws, const Field3
         }
       }
     }
-    if (s == 4) note_row_speeds(ctx, ws, vo, q);  // the row is still in cache
+    if (s == 4) note_row_speeds(ctx.spans, nx, vo, q, ws);  // the row is still in cache
     if (s < 4) {  // the next stage sees pinned particles on their prescribed paths
       const R::Ring xn = s == 1 ? R::kX2 : s == 2 ? R::kX3 : R::kX4;
       const R::Ring vn = s == 1 ? R::kV2 : s == 2 ? R::kV3 : R::kV4;
@@ -280,7 +278,7 @@ void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, dou
       }
       ws.row_updates[j] += i1 - i0;
     });
-    note_row_speeds(ctx, ws, vo, j);
+    note_row_speeds(ctx.spans, nx, vo, j, ws);
   };
   evaluate(ctx, ws, x, v, sink);
   ws.row_speeds_valid = true;
@@ -326,7 +324,7 @@ void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, do
       }
       ws.row_updates[j] += i1 - i0;
     });
-    note_row_speeds(ctx, ws, vo, j);
+    note_row_speeds(ctx.spans, nx, vo, j, ws);
     store(j, a);
   };
   evaluate(ctx, ws, ws.x_out, ws.v_pred, kick);

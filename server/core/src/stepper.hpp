@@ -90,18 +90,30 @@ struct Workspace {
   std::vector<Rk4Band> rk4;            // one per band, rk4 only
   std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order
   std::vector<long> row_updates;       // particles the integrator updated in each row this step
-  // The fixed-step methods note, as they write each row of the new velocities, the largest
-  // squared speed of the row's free particles (m^2/s^2) and whether all are finite, so that the
-  // health check after a step without contacts needs no pass of its own.
+  // Per row, the largest squared speed of its free particles (m^2/s^2) and whether all are
+  // finite, for the health check after a step (see note_row_speeds). The fixed-step methods
+  // note them as they write each row of the new velocities, so that a step without contacts
+  // needs no pass of its own for the check.
   std::vector<double> row_speed2;
   std::vector<char> row_finite;
-  bool row_speeds_valid = false;  // set by the step that filled them, cleared by their reader
+  bool row_speeds_valid = false;  // set by the step that noted them, cleared by their reader
 
   // Sizes every buffer for the lattice, band count and method. Buffers that keep their size keep
   // their contents, so the cached accelerations survive a change of band count.
   void allocate(int nx, int ny, int bands, Method method);
   void invalidate() { accel_valid = fsal_valid = false; }
 };
+
+// |v|^2 = (v_x^2 + v_y^2) + v_z^2 of numbers or, element by element, of Eigen arrays: one
+// definition, so that every speed check gets the same bits.
+template <class T>
+auto squared_speed(const T& x, const T& y, const T& z) {
+  return (x * x + y * y) + z * z;
+}
+
+// Notes in ws.row_speed2[j] and ws.row_finite[j] the largest squared speed of row j's free
+// particles in the field v (n x 3) and whether every one is finite.
+void note_row_speeds(const FreeSpans& spans, int nx, const MutableFieldView& v, int j, Workspace& ws);
 
 struct StepContext {
   const ClothModel& model;
