@@ -4,7 +4,8 @@
 #     examples, replay, the viewer in headless Chromium); then the container test (the image
 #     built and run with podman), in the background while the sanitized build compiles (it is
 #     mostly downloads and a compile; no test runs beside it);
-#  2. AddressSanitizer + UndefinedBehaviorSanitizer build (-O2, portable: no -march=native): the
+#  2. AddressSanitizer + UndefinedBehaviorSanitizer build (-O1 with assertions, portable: no
+#     -march=native; -O1 compiles a fifth faster than -O2 and runs these tests as fast): the
 #     core, protocol and server tests, the golden-hash determinism tests among them (so two
 #     builds with different optimisation and instruction sets must give the same bits), and
 #     the Python tests against the sanitized server (the end-to-end rate test and the drape

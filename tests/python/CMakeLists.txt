@@ -20,6 +20,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS test_bench.py)  #
 foreach(suite ${bench_methods})
   add_test(NAME python_bench_${suite} COMMAND ${DRAPE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_bench.py -v
                                               Bench.test_${suite})
-  set_tests_properties(python_bench_${suite} PROPERTIES LABELS "python;bench" TIMEOUT 600
+  # COST: about its seconds, so that `ctest -j` starts the long tests first even without the
+  # timings of an earlier run.
+  set_tests_properties(python_bench_${suite} PROPERTIES LABELS "python;bench" TIMEOUT 600 COST 20
                                                         ENVIRONMENT "DRAPE_BINARY=$<TARGET_FILE:drape>")
 endforeach()
