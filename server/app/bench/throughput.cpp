@@ -31,6 +31,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <thread>
 #include <vector>
 
@@ -115,34 +116,30 @@ class TimedCloth {
     m_frames = method == Method::explicit_euler ? 1 : kFramesPerBatch;
   }
 
-  // Times one batch of frames from the saved state.
+  // Times one batch of frames from the saved state. Every batch does the same steps.
   void batch() {
     m_sim.restore(*m_saved);
     m_sim.advance(m_h);  // rebuilds the caches restore() dropped, untimed
     const WorkCounters before = m_sim.counters();
     const auto start = Clock::now();
     for (int f = 0; f < m_frames; ++f) m_sim.advance(kStepsPerFrame * m_h);
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    const std::uint64_t steps = m_sim.counters().steps - before.steps;
-    m_total_seconds += seconds;
-    m_ns_per_particle_step.push_back(1e9 * seconds / (static_cast<double>(steps) * m_n * m_n));
-    m_realtime_factor.push_back(m_frames * kStepsPerFrame * m_h / seconds);
-    m_steps += steps;
-    m_evaluations += m_sim.counters().force_evaluations - before.force_evaluations;
+    m_seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+    m_steps = m_sim.counters().steps - before.steps;
+    m_evaluations = m_sim.counters().force_evaluations - before.force_evaluations;
   }
-  double timed_seconds() const { return m_total_seconds; }
-  int batches() const { return static_cast<int>(m_ns_per_particle_step.size()); }
+  double timed_seconds() const { return std::accumulate(m_seconds.begin(), m_seconds.end(), 0.0); }
+  int batches() const { return static_cast<int>(m_seconds.size()); }
 
   Cost cost() const {
-    Cost c;
-    const auto best = std::min_element(m_ns_per_particle_step.begin(), m_ns_per_particle_step.end());
-    c.ns_per_particle_step = *best;
-    c.realtime_factor = m_realtime_factor[best - m_ns_per_particle_step.begin()];
-    std::vector<double> sorted = m_ns_per_particle_step;
+    std::vector<double> sorted = m_seconds;
     std::sort(sorted.begin(), sorted.end());
     const std::size_t middle = sorted.size() / 2;
-    c.median_ns_per_particle_step =
-        sorted.size() % 2 == 1 ? sorted[middle] : 0.5 * (sorted[middle - 1] + sorted[middle]);
+    const double median = sorted.size() % 2 == 1 ? sorted[middle] : 0.5 * (sorted[middle - 1] + sorted[middle]);
+    const double particle_steps = static_cast<double>(m_steps) * m_n * m_n;
+    Cost c;
+    c.ns_per_particle_step = 1e9 * sorted.front() / particle_steps;
+    c.median_ns_per_particle_step = 1e9 * median / particle_steps;
+    c.realtime_factor = m_frames * kStepsPerFrame * m_h / sorted.front();
     c.evaluations_per_step = static_cast<double>(m_evaluations) / static_cast<double>(m_steps);
     c.h = m_h;
     return c;
@@ -155,10 +152,8 @@ class TimedCloth {
   int m_n = 0;
   double m_h = 0.0;
   int m_frames = kFramesPerBatch;  // per batch
-  double m_total_seconds = 0.0;
-  std::vector<double> m_ns_per_particle_step;  // per batch
-  std::vector<double> m_realtime_factor;       // per batch
-  std::uint64_t m_steps = 0, m_evaluations = 0;
+  std::vector<double> m_seconds;   // wall time of each batch
+  std::uint64_t m_steps = 0, m_evaluations = 0;  // per batch
 };
 
 // The cost on 1 and 2 threads (index 1, 2), their batches taking turns for `seconds` each.

@@ -249,33 +249,7 @@ struct Simulation::World {
         BandResult& r = e.bands[t];
         r.tests = 0;
         r.contacts = 0;
-        // Obstacles in id order. A culled one cannot hold a particle that is still inside the
-        // cloth's box, only one that an earlier contact of this pass has moved: it is tested
-        // then, so that culling changes nothing.
-        if (any_touch) {
-          for (int j = r0; j < r1; ++j) {
-            e.spans.for_row(j, [&](int i0, int i1) {
-              for (int p = j * nx + i0; p < j * nx + i1; ++p) {
-                bool moved = false;
-                for (std::size_t k = 0; k < placed.size(); ++k) {
-                  if (culled[k] && !moved) continue;
-                  const Obstacle& o = placed[k];
-                  ++r.tests;
-                  const Vec3 position = d.x.row(p).transpose();
-                  if (auto hit = penetration(o, position)) {
-                    Vec3 x = position;
-                    Vec3 u = d.v.row(p).transpose();
-                    detail::resolve_contact(o, *hit, e.ws.x_out.row(p).transpose(), h, x, u);
-                    d.x.row(p) = x.transpose().array();
-                    d.v.row(p) = u.transpose().array();
-                    ++r.contacts;
-                    moved = true;
-                  }
-                }
-              }
-            });
-          }
-        }
+        if (any_touch) resolve_contacts(e, h, r0, r1, r);
         for (int j = r0; j < r1; ++j) detail::note_row_speeds(e.spans, nx, v, j, e.ws);
       };
       parallel_for(executor, bands, check_rows);
@@ -299,6 +273,37 @@ struct Simulation::World {
       finite = finite && u.allFinite();
     }
     return check_speed(d, max_speed2, finite, t_end);
+  }
+
+  // Pushes the free particles of rows [r0, r1) out of the obstacles (`placed`, in id order),
+  // counting tests and contacts in r. A culled obstacle cannot hold a particle that is still
+  // inside the cloth's box, only one that an earlier contact of this pass has moved: it is
+  // tested then, so that culling changes nothing.
+  void resolve_contacts(ClothEntry& e, double h, int r0, int r1, BandResult& r) {
+    ClothData& d = e.data;
+    const int nx = d.model.nx;
+    for (int j = r0; j < r1; ++j) {
+      e.spans.for_row(j, [&](int i0, int i1) {
+        for (int p = j * nx + i0; p < j * nx + i1; ++p) {
+          bool moved = false;
+          for (std::size_t k = 0; k < placed.size(); ++k) {
+            if (culled[k] && !moved) continue;
+            const Obstacle& o = placed[k];
+            ++r.tests;
+            const Vec3 position = d.x.row(p).transpose();
+            if (auto hit = penetration(o, position)) {
+              Vec3 x = position;
+              Vec3 u = d.v.row(p).transpose();
+              detail::resolve_contact(o, *hit, e.ws.x_out.row(p).transpose(), h, x, u);
+              d.x.row(p) = x.transpose().array();
+              d.v.row(p) = u.transpose().array();
+              ++r.contacts;
+              moved = true;
+            }
+          }
+        }
+      });
+    }
   }
 
   // Records the cloth's largest speed after a step; false (a divergence) if it is not finite or
