@@ -2,12 +2,19 @@
 add_library(drape_core
   src/accelerations.cpp
   src/cloth.cpp
+  src/cloth_contact.cpp
+  src/contact_geometry.cpp
   src/forces.cpp
+  src/frame.cpp
+  src/health.cpp
   src/integrator.cpp
   src/material.cpp
   src/obstacle.cpp
+  src/patch_tree.cpp
   src/scenes.cpp
   src/simulation.cpp
+  src/sleep.cpp
+  src/snapshot.cpp
   src/stability.cpp
   src/stepper.cpp
 )

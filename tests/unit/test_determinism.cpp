@@ -25,13 +25,19 @@ class ThreeBands final : public Executor {
 std::uint64_t run_scene(Method method, Executor* executor) {
   Simulation sim;
   sim.set_sleep(SleepSettings{false});
+  // The sheet starts through the flag: contact between the two would hold them interlocked.
+  ClothContact apart;
+  apart.enabled = false;
+  sim.set_cloth_contact(apart);
   ClothSpec flag = scenes::hanging_cloth(16);
   flag.pins = PinPreset::top_edge;
   flag.forces.wind = {WindModel::aerodynamic, {0.0, 0.0, 4.0}, 0.5};
+  flag.self_collision = false;
   const ClothId a = sim.add_cloth(flag);
   ClothSpec sheet = scenes::swinging_cloth(14, 500.0, 1e-3, 0.02);
   sheet.pins = PinPreset::none;
   sheet.origin = {-0.5, 0.6, 0.5};
+  sheet.self_collision = false;
   const ClothId b = sim.add_cloth(sheet);
   Obstacle ball;
   ball.shape = ObstacleShape::sphere;

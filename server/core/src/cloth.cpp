@@ -18,6 +18,15 @@ std::pair<Vec3, Vec3> plane_axes(const ClothSpec& spec) {
   return {u, v};
 }
 
+// The smaller of the lattice's spacings (a chain's one spacing), m.
+double smallest_spacing(const ClothSpec& spec) {
+  const double u = spec.width / std::max(1, spec.nx - 1);
+  const double v = spec.height / std::max(1, spec.ny - 1);
+  if (spec.nx < 2) return v;
+  if (spec.ny < 2) return u;
+  return std::min(u, v);
+}
+
 constexpr detail::Named<PinPreset> kPinPresets[] = {
     {PinPreset::none, "none"},
     {PinPreset::top_corners, "top_corners"},
@@ -68,6 +77,10 @@ std::string validate(const ClothSpec& unresolved, long max_particles) {
     out << "areal_density must be a finite number in (0, 1e6] kg/m^2 (or 0 to use particle_mass)";
   } else if (spec.areal_density == 0.0 && !positive(spec.particle_mass, 1e6)) {
     out << "particle_mass must be a finite number in (0, 1e6] kg, got " << spec.particle_mass;
+  } else if (spec.thickness && !(std::isfinite(*spec.thickness) && *spec.thickness > 0.0 &&
+                                 *spec.thickness <= kMostThicknessPerSpacing * smallest_spacing(spec))) {
+    out << "thickness must be a finite number in (0, " << kMostThicknessPerSpacing * smallest_spacing(spec)
+        << "] m (half the lattice spacing), got " << *spec.thickness;
   } else if (auto material = validate(spec.material); !material.empty()) {
     out << material;
   } else if (auto forces = validate(spec.forces); !forces.empty()) {
@@ -107,6 +120,8 @@ ClothModel make_cloth_model(const ClothSpec& unresolved) {
   }};
   apply_material(m, spec.material);
   m.forces = spec.forces;
+  m.thickness = spec.thickness ? *spec.thickness : kThicknessPerSpacing * smallest_spacing(spec);
+  m.self_collision = spec.self_collision;
   return m;
 }
 

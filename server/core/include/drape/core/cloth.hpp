@@ -41,7 +41,18 @@ struct ClothSpec {
   Material material{{1000.0, 0.1}, {1000.0, 0.1}, {1000.0, 0.1}};
   ExternalForces forces{};
   PinPreset pins = PinPreset::none;
+  // Contact between the cloth's surface and itself or other cloths keeps features this far apart
+  // (m); unset, kThicknessPerSpacing times the smaller lattice spacing.
+  std::optional<double> thickness;
+  bool self_collision = true;
 };
+
+// The default thickness and the largest one, as fractions of the smaller lattice spacing. At rest
+// the nearest features that share no particle are a cell's corner and its far diagonal, 1/sqrt(2)
+// spacings apart (a square cell); a thickness of at most half a spacing leaves the cloth 30 %
+// of in-plane compression before it touches itself within a cell.
+constexpr double kThicknessPerSpacing = 0.25;
+constexpr double kMostThicknessPerSpacing = 0.5;
 
 // The spec with nx and ny worked out from particles_per_metre when that is set (and then
 // particles_per_metre = 0), unchanged otherwise. The simulation stores resolved specs.
@@ -78,6 +89,8 @@ struct ClothModel {
   // the damping of undamped springs). Turned off only to measure what that saves (drape bench
   // skip); the forces are the same either way.
   bool skip_inactive_terms = true;
+  double thickness = 0.0;  // m, resolved from the spec
+  bool self_collision = true;
 
   int particle_count() const { return nx * ny; }
   int index(int i, int j) const { return j * nx + i; }

@@ -72,6 +72,31 @@ struct Skips {
   bool inactive_terms = true;    // force passes of wind of zero coefficient and of undamped springs' damping
   bool obstacle_culling = true;  // obstacles whose bounds miss a cloth's are not tested against its particles
   bool pinned_particles = true;  // the integrator does not update pinned particles
+  bool flat_patches = true;      // lattice patches whose normals stay within a cone below 90 degrees
+                                 // are not searched for self-contact (they cannot fold onto themselves)
+  bool distant_cloths = true;    // patches of two cloths whose bounds miss are not searched further
+};
+
+// Contact between cloth surfaces (see the README's contact model): each cloth's self-contact
+// (ClothSpec::self_collision) and, when enabled, contact between every two cloths, with Coulomb
+// friction between the layers. Cloths whose bounds, grown by how far they may move in a frame,
+// overlap step together (the same steps of the same size), so that contact between them is
+// resolved after every step.
+struct ClothContact {
+  bool enabled = true;             // contact between different cloths
+  double static_friction = 0.3;    // mu_s >= 0: layers stick while the slip is within mu_s times the push
+  double kinetic_friction = 0.25;  // mu_k, 0 <= mu_k <= mu_s: sliding is slowed by mu_k times the push
+};
+
+// Empty if valid, otherwise a readable reason naming the field.
+std::string validate(const ClothContact& contact);
+
+// A cloth's contacts with itself and other cloths, counted over the last frame.
+struct ContactStats {
+  std::uint64_t candidates = 0;  // feature pairs the broad phase found near each other
+  std::uint64_t contacts = 0;    // pairs the response pushed apart
+  std::uint64_t fallbacks = 0;   // particles moved as impact zones (pairs that could not be certified)
+  std::uint64_t failures = 0;    // steps with a contact that could not be resolved (the cloth diverges)
 };
 
 // Counts of work actually done, for the tests and benchmarks of the skips.
@@ -85,6 +110,10 @@ struct WorkCounters {
   std::uint64_t obstacles_culled = 0;      // obstacle-cloth pairs skipped by bounding boxes
   std::uint64_t sleeping_skips = 0;        // cloth-frames not stepped because asleep
   std::uint64_t rejected_steps = 0;        // dopri5 steps rejected by the error control
+  std::uint64_t contact_tests = 0;         // feature-pair box tests of the cloth contact broad phase
+  std::uint64_t contact_candidates = 0;    // feature pairs found near each other
+  std::uint64_t contacts = 0;              // pairs the response acted on
+  std::uint64_t contact_fallbacks = 0;     // particles moved in impact zones
 };
 
 struct Energy {
@@ -126,9 +155,9 @@ class Simulation {
 
   // --- pins and grabs ---
   void pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity = Vec3::Zero());
-  void pin_at_rest(ClothId id, int particle);         // pin where it is now, at rest
+  void pin_at_rest(ClothId id, int particle);                       // pin where it is now, at rest
   void pin_at_rest(ClothId id, const std::vector<int>& particles);  // all of them, in one rebuild
-  void set_pin_preset(ClothId id, PinPreset preset);  // replaces all pins
+  void set_pin_preset(ClothId id, PinPreset preset);                // replaces all pins
   void unpin(ClothId id, int particle);
   void unpin_all(ClothId id);
   void grab(ClothId id, int particle, const Vec3& target);
@@ -142,6 +171,11 @@ class Simulation {
   bool has_obstacle(ObstacleId id) const;
   const Obstacle& obstacle(ObstacleId id) const;
   std::vector<ObstacleId> obstacle_ids() const;
+
+  // --- contact between cloth surfaces ---
+  void set_cloth_contact(const ClothContact& contact);
+  const ClothContact& cloth_contact() const;
+  const ContactStats& contact_stats(ClothId id) const;  // of the last frame the cloth was stepped
 
   // --- time stepping ---
   void set_stepping(const Stepping& stepping);

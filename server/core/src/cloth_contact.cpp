@@ -1,0 +1,409 @@
+#include "cloth_contact.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <initializer_list>
+
+namespace drape::detail {
+namespace {
+
+bool shares_particle(const int* a, int na, const int* b, int nb) {
+  for (int s = 0; s < na; ++s) {
+    for (int t = 0; t < nb; ++t) {
+      if (a[s] == b[t]) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+void LeafFeatures::gather(const PatchTree& tree, int node, const Field3& x0, const Field3& x1, double margin) {
+  points.clear();
+  triangles.clear();
+  edges.clear();
+  const PatchTree::Node& n = tree.node(node);
+  const int nx = tree.nx(), ny = tree.ny();
+  const auto box_of = [&](std::initializer_list<int> ps) {
+    Aabb b;
+    for (int p : ps) {
+      for (int c = 0; c < 3; ++c) {
+        b.lo[c] = std::min(b.lo[c], std::min(x0(p, c), x1(p, c)));
+        b.hi[c] = std::max(b.hi[c], std::max(x0(p, c), x1(p, c)));
+      }
+    }
+    b.lo.array() -= margin;
+    b.hi.array() += margin;
+    return b;
+  };
+  const int i_end = n.ci1 + (n.ci1 == nx - 1 ? 1 : 0);
+  const int j_end = n.cj1 + (n.cj1 == ny - 1 ? 1 : 0);
+  for (int j = n.cj0; j < j_end; ++j) {
+    for (int i = n.ci0; i < i_end; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      points.push_back({{a, -1, -1}, box_of({a})});
+      if (i + 1 < nx) edges.push_back({{a, b, -1}, box_of({a, b})});
+      if (j + 1 < ny) edges.push_back({{a, c, -1}, box_of({a, c})});
+      if (i + 1 < nx && j + 1 < ny) edges.push_back({{a, d, -1}, box_of({a, d})});
+    }
+  }
+  for (int j = n.cj0; j < n.cj1; ++j) {
+    for (int i = n.ci0; i < n.ci1; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      triangles.push_back({{a, b, d}, box_of({a, b, d})});
+      triangles.push_back({{a, d, c}, box_of({a, d, c})});
+    }
+  }
+}
+
+int ContactSolver::member_of(int s) const {
+  return static_cast<int>(std::upper_bound(m_offset.begin(), m_offset.end(), s) - m_offset.begin()) - 1;
+}
+
+int ContactSolver::find(int s) {
+  while (m_parent[s] != s) {
+    m_parent[s] = m_parent[m_parent[s]];
+    s = m_parent[s];
+  }
+  return s;
+}
+
+void ContactSolver::find_pairs(const ClothContact& params, const Skips& skips) {
+  m_pairs.clear();
+  // A member's tree is refitted if it may meet another member, or itself unless it stays flat.
+  const bool between = params.enabled && m_member_count > 1;
+  for (int k = 0; k < m_member_count; ++k) {
+    ContactMember& m = m_members[k];
+    m.searches_self = m.model->self_collision && !(skips.flat_patches && m.tree->stays_flat(*m.x0, *m.x));
+    if (between || m.searches_self) m.tree->refit(*m.x0, *m.x, 0.5 * m.model->thickness);
+  }
+  for (int k = 0; k < m_member_count; ++k) {
+    if (m_members[k].searches_self) self_pairs(k, 0, skips);
+  }
+  if (!between) return;
+  for (int k = 0; k < m_member_count; ++k) {
+    for (int l = k + 1; l < m_member_count; ++l) {
+      if (!m_members[k].tree->empty() && !m_members[l].tree->empty()) distant_pairs(k, 0, l, 0, skips);
+    }
+  }
+}
+
+// Candidates within one node of a cloth: none if its cone is flat; otherwise those within each
+// child and between each two children (which touch).
+void ContactSolver::self_pairs(int member, int node, const Skips& skips) {
+  const PatchTree& tree = *m_members[member].tree;
+  const PatchTree::Node& n = tree.node(node);
+  if (skips.flat_patches && n.cone.flat()) return;
+  if (n.children == 0) return leaf_pairs(member, node, member, node);
+  for (int c = 0; c < n.children; ++c) self_pairs(member, n.child[c], skips);
+  for (int c = 0; c < n.children; ++c) {
+    for (int d = c + 1; d < n.children; ++d) touching_pairs(member, n.child[c], n.child[d], skips);
+  }
+}
+
+// Candidates between two touching nodes of one cloth: none if their boxes miss or their union is
+// flat; otherwise the larger is split.
+void ContactSolver::touching_pairs(int member, int a, int b, const Skips& skips) {
+  const PatchTree& tree = *m_members[member].tree;
+  const PatchTree::Node& na = tree.node(a);
+  const PatchTree::Node& nb = tree.node(b);
+  if (!na.box.overlaps(nb.box)) return;
+  if (skips.flat_patches && merge(na.cone, nb.cone).flat()) return;
+  if (na.children == 0 && nb.children == 0) return leaf_pairs(member, a, member, b);
+  const auto cells = [](const PatchTree::Node& n) { return (n.ci1 - n.ci0) * (n.cj1 - n.cj0); };
+  const bool split_a = nb.children == 0 || (na.children > 0 && cells(na) >= cells(nb));
+  const PatchTree::Node& split = split_a ? na : nb;
+  const int other = split_a ? b : a;
+  for (int c = 0; c < split.children; ++c) {
+    const int child = split.child[c];
+    if (tree.touch(child, other)) {
+      touching_pairs(member, child, other, skips);
+    } else {
+      distant_pairs(member, child, member, other, skips);
+    }
+  }
+}
+
+// Candidates between nodes that do not touch (of one cloth, or of two): by their boxes. Between
+// two cloths the inner nodes' boxes are tested only with the distant_cloths skip; the leaves'
+// always are.
+void ContactSolver::distant_pairs(int ma, int a, int mb, int b, const Skips& skips) {
+  const PatchTree::Node& na = m_members[ma].tree->node(a);
+  const PatchTree::Node& nb = m_members[mb].tree->node(b);
+  const bool leaves = na.children == 0 && nb.children == 0;
+  if ((leaves || ma == mb || skips.distant_cloths) && !na.box.overlaps(nb.box)) return;
+  if (leaves) return leaf_pairs(ma, a, mb, b);
+  const auto cells = [](const PatchTree::Node& n) { return (n.ci1 - n.ci0) * (n.cj1 - n.cj0); };
+  const bool split_a = nb.children == 0 || (na.children > 0 && cells(na) >= cells(nb));
+  const PatchTree::Node& split = split_a ? na : nb;
+  for (int c = 0; c < split.children; ++c) {
+    if (split_a) {
+      distant_pairs(ma, split.child[c], mb, b, skips);
+    } else {
+      distant_pairs(ma, a, mb, split.child[c], skips);
+    }
+  }
+}
+
+// The feature pairs of two leaves (or of one leaf with itself) whose swept boxes overlap.
+void ContactSolver::leaf_pairs(int ma, int a, int mb, int b) {
+  const ContactMember& first = m_members[ma];
+  const ContactMember& second = m_members[mb];
+  const bool same_cloth = ma == mb;
+  const bool same_leaf = same_cloth && a == b;
+  m_first.gather(*first.tree, a, *first.x0, *first.x, 0.5 * first.model->thickness);
+  if (!same_leaf) m_second.gather(*second.tree, b, *second.x0, *second.x, 0.5 * second.model->thickness);
+  const LeafFeatures& fa = m_first;
+  const LeafFeatures& fb = same_leaf ? m_first : m_second;
+  const auto points_on_triangles = [&](const LeafFeatures& points, int mp, const LeafFeatures& triangles, int mt) {
+    for (const Feature& p : points.points) {
+      for (const Feature& t : triangles.triangles) {
+        ++m_tests;
+        if (!p.box.overlaps(t.box)) continue;
+        if (same_cloth && shares_particle(p.p, 1, t.p, 3)) continue;
+        add_pair(PairKind::point_triangle, mp, p.p, mt, t.p);
+      }
+    }
+  };
+  points_on_triangles(fa, ma, fb, mb);
+  if (!same_leaf) points_on_triangles(fb, mb, fa, ma);
+  for (std::size_t e = 0; e < fa.edges.size(); ++e) {
+    for (std::size_t f = same_leaf ? e + 1 : 0; f < fb.edges.size(); ++f) {
+      ++m_tests;
+      if (!fa.edges[e].box.overlaps(fb.edges[f].box)) continue;
+      if (same_cloth && shares_particle(fa.edges[e].p, 2, fb.edges[f].p, 2)) continue;
+      add_pair(PairKind::edge_edge, ma, fa.edges[e].p, mb, fb.edges[f].p);
+    }
+  }
+}
+
+void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb) {
+  Pair pair;
+  pair.kind = kind;
+  if (kind == PairKind::point_triangle) {
+    pair.p[0] = {ma, pa[0]};
+    for (int k = 0; k < 3; ++k) pair.p[k + 1] = {mb, pb[k]};
+  } else {
+    pair.p[0] = {ma, pa[0]};
+    pair.p[1] = {ma, pa[1]};
+    pair.p[2] = {mb, pb[0]};
+    pair.p[3] = {mb, pb[1]};
+  }
+  std::array<Vec3, 4> at;
+  for (int k = 0; k < 4; ++k) at[k] = x0(pair.p[k]);
+  pair.start = closest(kind, at);
+  Vec3 separation = Vec3::Zero();
+  for (int k = 0; k < 4; ++k) separation += pair.start.w[k] * at[k];
+  // Features that touch at x0 have no direction between them: the triangle's normal, or the
+  // edges' common normal, stands in for it; with neither, the pair gets no response.
+  Vec3 normal = separation;
+  if (!(pair.start.distance > 0.0)) {
+    normal = kind == PairKind::point_triangle ? Vec3((at[2] - at[1]).cross(at[3] - at[1]))
+                                              : Vec3((at[1] - at[0]).cross(at[3] - at[2]));
+  }
+  const double length = normal.norm();
+  pair.normal = length > 0.0 && std::isfinite(length) ? Vec3(normal / length) : Vec3::Zero();
+  pair.thickness = 0.5 * (m_members[ma].model->thickness + m_members[mb].model->thickness);
+  m_pairs.push_back(pair);
+}
+
+void ContactSolver::move(Ref r, const Vec3& dx) {
+  const int s = slot(r);
+  if (!m_moved[s]) {
+    m_moved[s] = 1;
+    m_before[s] = x(r);
+    m_moved_slots.push_back(s);
+  }
+  m_members[r.member].x->row(r.particle) += dx.transpose().array();
+}
+
+// Stage 1, the speculative contacts (see cloth_contact.hpp). Returns the pairs that acted.
+std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
+  const double mu_s = params.static_friction, mu_k = params.kinetic_friction;
+  for (int iteration = 0; iteration < kIterations; ++iteration) {
+    for (Pair& pair : m_pairs) {
+      if (pair.normal == Vec3::Zero()) continue;
+      double weight = 0.0;  // W = sum w_k^2 / m_k, 1/kg
+      double share[4];
+      for (int k = 0; k < 4; ++k) {
+        share[k] = pair.start.w[k] * inverse_mass(pair.p[k]);
+        weight += pair.start.w[k] * share[k];
+      }
+      if (!(weight > 0.0)) continue;
+      const auto relative = [&] {  // sum_k w_k (x_k - x0_k): the separation's change, m
+        Vec3 r = Vec3::Zero();
+        for (int k = 0; k < 4; ++k) r += pair.start.w[k] * (x(pair.p[k]) - x0(pair.p[k]));
+        return r;
+      };
+      const double d0 = pair.start.distance;
+      const double target = d0 >= pair.thickness ? pair.thickness : std::min(pair.thickness, d0 + kRecoverySpeed * h);
+      const double gap = d0 + pair.normal.dot(relative());
+      // The correction c moves particle k by (share_k / W) c: the separation changes by c.
+      const double total = std::max(0.0, pair.normal_total + (target - gap));
+      const double dn = total - pair.normal_total;
+      pair.normal_total = total;
+      // Friction: the accumulated tangential correction T cancels the slip while |T| <= mu_s N,
+      // and is mu_k N long against it otherwise.
+      const Vec3 r = relative() + dn * pair.normal;
+      const Vec3 slip = r - pair.normal.dot(r) * pair.normal;
+      Vec3 tangent = pair.tangent_total - slip;
+      const double length = tangent.norm();
+      if (length > mu_s * total) tangent *= length > 0.0 ? mu_k * total / length : 0.0;
+      const Vec3 dt = tangent - pair.tangent_total;
+      pair.tangent_total = tangent;
+      const Vec3 correction = dn * pair.normal + dt;
+      if (correction == Vec3::Zero()) continue;
+      for (int k = 0; k < 4; ++k) {
+        if (share[k] != 0.0) move(pair.p[k], (share[k] / weight) * correction);
+      }
+    }
+  }
+  // Velocities follow the positions' changes.
+  for (int s : m_moved_slots) {
+    const int member = member_of(s);
+    const int p = s - m_offset[member];
+    const Vec3 change = x(Ref{member, p}) - m_before[s];
+    m_members[member].v->row(p) += (change / h).transpose().array();
+    m_members[member].touched = true;
+  }
+  std::uint64_t acted = 0;
+  for (const Pair& pair : m_pairs) {
+    if (pair.normal_total > 0.0) {
+      ++acted;
+      ++m_members[pair.p[0].member].stats->contacts;
+      if (pair.p[3].member != pair.p[0].member) ++m_members[pair.p[3].member].stats->contacts;
+    }
+  }
+  return acted;
+}
+
+// Stages 2 and 3: certifies every pair, gathers the particles of those that fail into impact
+// zones and moves each zone rigidly. Returns the pairs that failed.
+int ContactSolver::certify_and_zone(double h) {
+  int failing = 0;
+  for (const Pair& pair : m_pairs) {
+    if (!m_parent.empty()) {  // a pair within one zone keeps its distances
+      const int zone = find(slot(pair.p[0]));
+      bool inside = true;
+      for (int k = 0; k < 4; ++k) inside = inside && m_zoned[slot(pair.p[k])] && find(slot(pair.p[k])) == zone;
+      if (inside) continue;
+    }
+    std::array<Vec3, 4> from, to;
+    for (int k = 0; k < 4; ++k) {
+      from[k] = x0(pair.p[k]);
+      to[k] = x(pair.p[k]);
+    }
+    if (certify_apart(pair.kind, from, to, kCertifiedFraction * pair.thickness)) continue;
+    ++failing;
+    if (m_parent.empty()) {
+      m_parent.resize(m_offset.back());
+      for (int s = 0; s < m_offset.back(); ++s) m_parent[s] = s;
+      m_zoned.assign(m_offset.back(), 0);
+    }
+    for (int k = 0; k < 4; ++k) {
+      const int s = slot(pair.p[k]);
+      if (!m_zoned[s]) {
+        m_zoned[s] = 1;
+        m_zone_slots.push_back(s);
+      }
+      const int a = find(slot(pair.p[0])), b = find(s);
+      if (a != b) m_parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  if (failing == 0) return 0;
+  // Each zone's displacement: its pins' if it has any (all alike, or the contact has failed),
+  // otherwise the mass-weighted mean of its particles' displacements.
+  std::sort(m_zone_slots.begin(), m_zone_slots.end());
+  m_zone_sum.assign(m_offset.back(), Vec3::Zero());  // per root: sum m dx, or the pins' dx
+  m_zone_mass.assign(m_offset.back(), 0.0);          // per root: sum m, or -1 with a pin
+  for (int s : m_zone_slots) {
+    const int member = member_of(s);
+    const Ref r{member, s - m_offset[member]};
+    const int root = find(s);
+    const Vec3 dx = x(r) - x0(r);
+    if (m_pinned[s]) {
+      if (m_zone_mass[root] < 0.0 && (m_zone_sum[root] - dx).norm() > 1e-12 * (1.0 + dx.norm())) {
+        m_members[member].failed = true;
+      }
+      m_zone_sum[root] = dx;
+      m_zone_mass[root] = -1.0;
+    } else if (m_zone_mass[root] >= 0.0) {
+      const double mass = m_members[member].model->mass;
+      m_zone_sum[root] += mass * dx;
+      m_zone_mass[root] += mass;
+    }
+  }
+  for (int s : m_zone_slots) {
+    const int member = member_of(s);
+    const int p = s - m_offset[member];
+    const int root = find(s);
+    const Vec3 dx = m_zone_mass[root] < 0.0 ? m_zone_sum[root] : Vec3(m_zone_sum[root] / m_zone_mass[root]);
+    if (m_pinned[s]) continue;
+    m_members[member].x->row(p) = m_members[member].x0->row(p) + dx.transpose().array();
+    m_members[member].v->row(p) = (dx / h).transpose().array();
+    m_members[member].touched = true;
+  }
+  return failing;
+}
+
+// The members of pairs still uncertified after the last round have failed.
+void ContactSolver::mark_uncertified() {
+  for (const Pair& pair : m_pairs) {
+    std::array<Vec3, 4> from, to;
+    for (int k = 0; k < 4; ++k) {
+      from[k] = x0(pair.p[k]);
+      to[k] = x(pair.p[k]);
+    }
+    if (certify_apart(pair.kind, from, to, kCertifiedFraction * pair.thickness)) continue;
+    for (const Ref& r : pair.p) m_members[r.member].failed = true;
+  }
+}
+
+void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothContact& params, const Skips& skips,
+                            double h, WorkCounters& counters) {
+  m_members = members.data();
+  m_member_count = static_cast<int>(members.size());
+  m_tests = 0;
+  find_pairs(params, skips);
+  if (!m_pairs.empty()) {
+    // Per-particle data, only for a step that has candidates.
+    m_offset.assign(members.size() + 1, 0);
+    m_inverse_mass.resize(members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      m_offset[k + 1] = m_offset[k] + members[k].model->particle_count();
+      m_inverse_mass[k] = 1.0 / members[k].model->mass;
+    }
+    m_pinned.assign(m_offset.back(), 0);
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      for (const Pin& pin : *members[k].pins) m_pinned[m_offset[k] + pin.particle] = 1;
+    }
+    m_moved.assign(m_offset.back(), 0);
+    m_before.resize(m_offset.back());
+    m_moved_slots.clear();
+    m_parent.clear();
+    m_zone_slots.clear();
+    for (const Pair& pair : m_pairs) {
+      ++m_members[pair.p[0].member].stats->candidates;
+      if (pair.p[3].member != pair.p[0].member) ++m_members[pair.p[3].member].stats->candidates;
+    }
+    counters.contact_candidates += m_pairs.size();
+    const std::uint64_t acted = respond(h, params);
+    counters.contacts += acted;
+    if (acted > 0) find_pairs(params, skips);  // the boxes swept to the responded positions
+    int failing = 0;
+    for (int round = 0; round < kMostZoneRounds; ++round) {
+      failing = certify_and_zone(h);
+      if (failing == 0) break;
+      find_pairs(params, skips);  // the boxes swept to the zones' positions
+    }
+    if (failing > 0) mark_uncertified();
+    for (int s : m_zone_slots) ++m_members[member_of(s)].stats->fallbacks;
+    counters.contact_fallbacks += m_zone_slots.size();
+  }
+  for (int k = 0; k < m_member_count; ++k) {
+    if (m_members[k].failed) ++m_members[k].stats->failures;
+  }
+  counters.contact_tests += m_tests;
+}
+
+}  // namespace drape::detail

@@ -1,0 +1,137 @@
+#pragma once
+// Contact between cloth surfaces, of a cloth with itself and between cloths, after every step.
+//
+// Features are the lattice's particles, triangles (cell (i, j) with a = (i, j), b = (i+1, j),
+// c = (i, j+1), d = (i+1, j+1) gives (a, b, d) and (a, d, c)) and edges (ab, ac, ad). A contact
+// is a point-triangle or an edge-edge pair of features that share no particle.
+//
+// The step has moved every particle from x0 (the state before it) to x1. Three stages follow,
+// each over the candidate pairs that the broad phase (patch_tree.hpp) finds from the boxes swept
+// from x0 to x1:
+//  1. Response, a speculative contact per pair (Catto 2013, after Bridson, Fedkiw and Anderson
+//     2002's repulsions): with the closest points at x0 as weights w_k (contact_geometry.hpp),
+//     their distance d0 and unit normal n, the gap at the end of the step is predicted as
+//       g = d0 + n . sum_k w_k (x1_k - x0_k).
+//     A pair whose g would fall below its thickness d (the mean of the two cloths') gets a
+//     normal correction of g up to d (or, for a pair already closer than d, up to d0 + h
+//     kRecoverySpeed, so that an overlap is undone gently), shared over its particles as
+//     w_k / m_k, with pinned particles immovable; then Coulomb friction on the pair's
+//     tangential relative displacement over the step: it is removed while it is at most mu_s
+//     times the normal correction (sticking), and shortened by mu_k times it otherwise. The
+//     pairs are visited in a fixed order, kIterations times (projected Gauss-Seidel, the total
+//     normal correction of a pair kept >= 0); each changed particle's velocity changes by its
+//     position change / h.
+//  2. Guarantee. Every candidate pair is certified never to touch as its particles move linearly
+//     from x0 to their final positions (certify_apart). By induction from an intersection-free
+//     state, a motion in which no point-triangle and no edge-edge pair touches leaves no two
+//     non-adjacent triangles intersecting (the first contact of two triangles that start apart
+//     is one of those pairs), whatever the speed, the method or the step.
+//  3. Fallback, counted, for the pairs that cannot be certified: their particles are gathered
+//     into impact zones (Provot 1997; Bridson et al. 2002), unions of the pairs' particles, and
+//     each zone moves as one rigid translation by its mass-weighted mean displacement, which
+//     keeps every distance within it (a pinned particle in a zone imposes its displacement; two
+//     pins of different displacements cannot both be kept, which is reported as a failure).
+//     The broad phase and the certificate run again until every pair is certified; a zone can
+//     only grow, so this ends.
+// Everything runs in a fixed order on the calling thread, so the results do not depend on the
+// number of threads.
+
+#include <cstdint>
+#include <vector>
+
+#include "contact_geometry.hpp"
+#include "drape/core/simulation.hpp"
+#include "patch_tree.hpp"
+
+namespace drape::detail {
+
+constexpr int kIterations = 8;
+constexpr double kRecoverySpeed = 0.1;       // m/s, the most an overlap is undone per second
+constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction of the thickness
+constexpr int kMostZoneRounds = 64;
+
+// One cloth taking part in a contact pass.
+struct ContactMember {
+  const ClothModel* model = nullptr;
+  const std::vector<Pin>* pins = nullptr;
+  const Field3* x0 = nullptr;  // (n x 3) state before the step, m
+  Field3* x = nullptr;         // (n x 3) after it, m; changed in place
+  Field3* v = nullptr;         // (n x 3) m/s; changed in place
+  PatchTree* tree = nullptr;
+  ContactStats* stats = nullptr;  // added to
+  bool searches_self = false;     // this step: not a flat whole
+  bool touched = false;           // out: some particle was moved
+  bool failed = false;            // out: a contact could not be resolved
+};
+
+// The features a leaf patch owns: every particle, triangle and edge belongs to exactly one leaf,
+// so each pair of features is found once. A leaf owns the cells of its rectangle, the particles
+// at their (i, j) corners (and those of the lattice's last row and column), and the edges ab, ac,
+// ad leaving its particles.
+struct Feature {
+  int p[3];
+  Aabb box;  // swept from x0 to x1, grown by half the cloth's thickness
+};
+struct LeafFeatures {
+  std::vector<Feature> points, triangles, edges;
+  void gather(const PatchTree& tree, int node, const Field3& x0, const Field3& x1, double margin);
+};
+
+class ContactSolver {
+ public:
+  // Resolves the contacts of the members over a step of h seconds: each member's self-contact
+  // (if its model has self_collision) and, with params.enabled, contact between members.
+  void resolve(std::vector<ContactMember>& members, const ClothContact& params, const Skips& skips, double h,
+               WorkCounters& counters);
+
+ private:
+  struct Ref {
+    int member;
+    int particle;
+  };
+  struct Pair {
+    PairKind kind;
+    Ref p[4];
+    Closest start;                      // closest points at x0
+    Vec3 normal;                        // unit, at x0, from the second feature towards the first (zero: none)
+    double thickness;                   // m
+    double normal_total = 0.0;          // accumulated normal correction, m
+    Vec3 tangent_total = Vec3::Zero();  // accumulated friction correction, m
+  };
+
+  void find_pairs(const ClothContact& params, const Skips& skips);
+  void self_pairs(int member, int node, const Skips& skips);
+  void touching_pairs(int member, int a, int b, const Skips& skips);
+  void distant_pairs(int ma, int a, int mb, int b, const Skips& skips);
+  void leaf_pairs(int ma, int a, int mb, int b);
+  void add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb);
+  std::uint64_t respond(double h, const ClothContact& params);
+  int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
+  void mark_uncertified();
+  void move(Ref r, const Vec3& dx);
+  Vec3 x0(Ref r) const { return m_members[r.member].x0->row(r.particle).transpose(); }
+  Vec3 x(Ref r) const { return m_members[r.member].x->row(r.particle).transpose(); }
+  int slot(Ref r) const { return m_offset[r.member] + r.particle; }
+  int member_of(int slot) const;
+  double inverse_mass(Ref r) const { return m_pinned[slot(r)] ? 0.0 : m_inverse_mass[r.member]; }
+  int find(int s);
+
+  ContactMember* m_members = nullptr;
+  int m_member_count = 0;
+  std::vector<int> m_offset;           // (members + 1) first slot of each member's particles
+  std::vector<char> m_pinned;          // per slot
+  std::vector<double> m_inverse_mass;  // per member, 1/kg
+  std::vector<Pair> m_pairs;
+  std::vector<Vec3> m_before;  // per slot, the position before the response (m)
+  std::vector<char> m_moved;   // per slot: m_before holds it
+  std::vector<int> m_moved_slots;
+  std::vector<int> m_parent;        // impact zones: union-find over slots (empty until needed)
+  std::vector<int> m_zone_slots;    // slots in some zone
+  std::vector<char> m_zoned;        // per slot: in some zone
+  std::vector<Vec3> m_zone_sum;     // per zone root: sum of m dx (kg m), or the pins' dx (m)
+  std::vector<double> m_zone_mass;  // per zone root: sum of m (kg), or -1 with a pin
+  LeafFeatures m_first, m_second;   // the two leaves of a leaf pair
+  std::uint64_t m_tests = 0;        // feature box tests
+};
+
+}  // namespace drape::detail

@@ -1,0 +1,305 @@
+// The frame loop: cloths near each other step together, each step followed by obstacle contacts,
+// the cloth contact pass and the health check; each frame by the frame's checks and sleep.
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "world.hpp"
+
+namespace drape {
+
+FrameReport Simulation::World::advance(double duration) {
+  FrameReport report;
+  std::vector<ClothFrame> frames;
+  for (const std::vector<ClothEntry*>& group : contact_groups(duration)) {
+    advance_group(group, duration, frames);
+    for (std::size_t k = 0; k < group.size(); ++k) {
+      report.substeps = std::max(report.substeps, frames[k].steps);
+      if (frames[k].steps > 0) report.dt = frames[k].last_dt;
+      report.substeps_capped = report.substeps_capped || frames[k].capped;
+      if (group[k]->data.health.diverged) report.diverged.push_back(group[k]->id);
+    }
+  }
+  std::sort(report.diverged.begin(), report.diverged.end());
+  for (auto& [id, o] : obstacles) o.center += duration * o.velocity;
+  time += duration;
+  return report;
+}
+
+// The cloths to step this frame, in groups that step together: with contact between cloths, the
+// cloths whose bounds, grown by a reach of 2 (|v|max T + |g| T^2) plus their thickness, overlap
+// (and a sleeping cloth that an awake one may reach wakes up to join it); otherwise each awake
+// cloth alone. Groups and their members are in the order of the cloths' ids.
+std::vector<std::vector<ClothEntry*>> Simulation::World::contact_groups(double duration) {
+  std::vector<ClothEntry*> candidates;  // every healthy cloth
+  std::vector<char> awake;
+  for (auto& [id, e] : cloths) {
+    ClothData& d = e.data;
+    if (d.health.diverged) continue;
+    if (d.asleep && moving_obstacle_near(d.sleep_box, duration)) wake(e);
+    candidates.push_back(&e);
+    awake.push_back(!d.asleep);
+  }
+  const int n = static_cast<int>(candidates.size());
+  std::vector<int> root(n);
+  std::iota(root.begin(), root.end(), 0);
+  if (cloth_contact.enabled && n > 1) {
+    std::vector<Aabb> reach(n);
+    for (int k = 0; k < n; ++k) {
+      const ClothData& d = candidates[k]->data;
+      Aabb box = awake[k] ? detail::bounds(d.x) : d.sleep_box;
+      const double grow =
+          awake[k] ? 2.0 * (d.max_speed * duration + d.model.forces.gravity.norm() * duration * duration) : 0.0;
+      box.lo.array() -= grow + d.model.thickness;
+      box.hi.array() += grow + d.model.thickness;
+      reach[k] = box;
+    }
+    const auto find = [&](int k) {
+      while (root[k] != k) k = root[k] = root[root[k]];
+      return k;
+    };
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
+        if (!(awake[a] || awake[b]) || candidates[a]->tree.empty() || candidates[b]->tree.empty()) continue;
+        if (!reach[a].overlaps(reach[b])) continue;
+        const int ra = find(a), rb = find(b);
+        if (ra != rb) root[std::max(ra, rb)] = std::min(ra, rb);
+      }
+    }
+    for (int k = 0; k < n; ++k) root[k] = find(k);
+  }
+  // A group with an awake member steps, its sleepers woken; the rest sleep on.
+  std::vector<char> stepped(n, 0);
+  for (int k = 0; k < n; ++k) stepped[root[k]] = stepped[root[k]] || awake[k];
+  std::vector<std::vector<ClothEntry*>> groups;
+  std::vector<int> group_of(n, -1);
+  for (int k = 0; k < n; ++k) {
+    if (!stepped[root[k]]) {
+      ++counters.sleeping_skips;
+      continue;
+    }
+    if (!awake[k]) wake(*candidates[k]);
+    if (group_of[root[k]] < 0) {
+      group_of[root[k]] = static_cast<int>(groups.size());
+      groups.emplace_back();
+    }
+    groups[group_of[root[k]]].push_back(candidates[k]);
+  }
+  return groups;
+}
+
+void Simulation::World::advance_group(const std::vector<ClothEntry*>& group, double duration,
+                                      std::vector<ClothFrame>& frames) {
+  const std::size_t n = group.size();
+  frames.assign(n, ClothFrame{});
+  std::vector<char> check_energy(n);
+  std::vector<double> energy_before(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    ClothData& d = group[k]->data;
+    d.contact = ContactStats{};
+    check_energy[k] = conserves_energy(d);
+    if (check_energy[k]) energy_before[k] = detail::energy(d.model, d.x, d.v).total();
+  }
+  if (stepping.method == Method::dopri5) {
+    step_dopri5_group(group, duration, frames);
+  } else {
+    step_fixed_group(group, duration, frames);
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    ClothEntry& e = *group[k];
+    if (e.data.health.diverged || !check_frame(e, duration, check_energy[k], energy_before[k])) continue;
+    keep_as_good(e);
+    update_sleep(e, duration);
+  }
+}
+
+// Fixed-step methods: n = the most steps any member needs, n equal steps of T / n for all.
+void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, double duration,
+                                         std::vector<ClothFrame>& frames) {
+  int n = 1;
+  for (const ClothEntry* e : group) n = std::max(n, substeps(e->data, duration));
+  const double h = duration / n;
+  std::vector<char> alive(group.size(), 1);
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    frames[k].capped = stepping.substeps == 0 && h > step_cap(group[k]->data) * (1.0 + 1e-12);
+    frames[k].last_dt = h;
+  }
+  for (int s = 0; s < n && std::find(alive.begin(), alive.end(), 1) != alive.end(); ++s) {
+    for (std::size_t k = 0; k < group.size(); ++k) {
+      if (!alive[k]) continue;
+      ClothEntry& e = *group[k];
+      steer_grabs(e, h);
+      detail::step_fixed(stepping.method, context(e), e.ws, e.data.x, e.data.v, h);
+      move_pins(e.data, h);
+      ++frames[k].steps;
+    }
+    finish_group_step(group, alive, h, (s + 1) * h);
+  }
+}
+
+// dopri5: every member tries the smallest step any of them proposes; if one rejects it, those
+// that accepted it take it back (their state before it is still in the workspace) and all try
+// the rejecting member's new proposal. Alone, a cloth steps exactly as its own controller says.
+void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group, double duration,
+                                          std::vector<ClothFrame>& frames) {
+  const std::size_t n = group.size();
+  std::vector<double> cap(n), h(n), h_next(n);
+  std::vector<char> alive(n, 1), accepted(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const ClothData& d = group[k]->data;
+    cap[k] = step_cap(d);
+    h[k] = d.dopri_h > 0.0 ? std::min(d.dopri_h, cap[k]) : cap[k];
+  }
+  const auto any_alive = [&] { return std::find(alive.begin(), alive.end(), 1) != alive.end(); };
+  double t = 0.0;
+  int steps = 0;
+  while (t < duration && any_alive()) {
+    if (steps == stepping.max_substeps) {
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!alive[k]) continue;
+        frames[k].capped = true;
+        diverge(group[k]->data, t, "dopri5 needed more than max_substeps steps in one frame");
+      }
+      break;
+    }
+    double step = duration - t;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (alive[k]) step = std::min(step, h[k]);
+    }
+    bool rejected = false;
+    for (std::size_t k = 0; k < n; ++k) {
+      accepted[k] = 0;
+      if (!alive[k]) continue;
+      ClothEntry& e = *group[k];
+      steer_grabs(e, step);
+      switch (detail::step_dopri5(context(e), e.ws, e.data.x, e.data.v, step, stepping.tolerance, h_next[k])) {
+        case detail::TrialStep::accepted:
+          accepted[k] = 1;
+          break;
+        case detail::TrialStep::rejected:
+          rejected = true;
+          h[k] = h_next[k];
+          if (!(h[k] > 1e-14)) {
+            diverge(e.data, t, "dopri5 step size underflow");
+            alive[k] = 0;
+          }
+          break;
+        case detail::TrialStep::non_finite:
+          diverge(e.data, t, "non-finite state");
+          alive[k] = 0;
+          break;
+      }
+    }
+    if (rejected) {
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!accepted[k]) continue;
+        ClothEntry& e = *group[k];
+        e.data.x.swap(e.ws.x_out);
+        e.data.v.swap(e.ws.v_out);
+        e.ws.invalidate();  // its first stage is recomputed, to the same bits, from (x, v)
+      }
+      continue;
+    }
+    t += step;
+    ++steps;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!alive[k]) continue;
+      move_pins(group[k]->data, step);
+      ++frames[k].steps;
+      frames[k].last_dt = step;
+      // Keep the controller's proposal unless the step was cut short (by the frame's end or by
+      // another member's smaller step).
+      h[k] = std::min(cap[k], step < h[k] ? std::max(h_next[k], h[k]) : h_next[k]);
+    }
+    finish_group_step(group, alive, step, t);
+  }
+  for (std::size_t k = 0; k < n; ++k) group[k]->data.dopri_h = h[k];
+}
+
+// After a step of the group: each member's obstacle contacts and speed check, then the contacts
+// between the surfaces of the healthy members, then their speeds again where those changed.
+void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h,
+                                          double t_end) {
+  std::vector<detail::ContactMember>& members = contact_members;
+  members.clear();
+  bool self = false;
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    if (!alive[k]) continue;
+    ClothEntry& e = *group[k];
+    resolve_obstacles(e, h, t_end);
+    if (!check_step(e, t_end)) {
+      alive[k] = 0;
+      continue;
+    }
+    if (e.tree.empty()) continue;
+    ClothData& d = e.data;
+    members.push_back({&d.model, &d.pins, &e.ws.x_out, &d.x, &d.v, &e.tree, &d.contact});
+    self = self || d.model.self_collision;
+  }
+  if (!(self || (cloth_contact.enabled && members.size() > 1))) {
+    for (ClothEntry* e : group) e->tree.forget_end_cones();  // not refitted at this step's end
+    return;
+  }
+  contact_solver.resolve(members, cloth_contact, skips, h, counters);
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    ClothEntry& e = *group[k];
+    if (!alive[k] || e.tree.empty()) continue;
+    const detail::ContactMember& member = members[m++];
+    if (member.touched) {
+      e.tree.forget_end_cones();
+    } else {
+      e.tree.keep_end_cones();
+    }
+    if (member.failed) {
+      diverge(e.data, t_end, "a contact between cloth surfaces could not be resolved");
+      alive[k] = 0;
+    } else if (member.touched) {
+      e.ws.invalidate();  // the cached accelerations no longer match (x, v)
+      note_speeds(e);
+      if (!check_step(e, t_end)) alive[k] = 0;
+    }
+  }
+}
+
+detail::StepContext Simulation::World::context(ClothEntry& e) {
+  return {e.data.model, e.data.pins, e.spans, executor, static_cast<int>(e.bands.size()), counters};
+}
+
+// Grabbed pins chase their targets: velocity = (target - position) / max(time constant, h),
+// at most kMaxGrabSpeed. The particle's velocity follows; the cached accelerations, which saw
+// the old one in its neighbours' damping, are dropped.
+void Simulation::World::steer_grabs(ClothEntry& e, double h) {
+  ClothData& d = e.data;
+  for (Pin& pin : d.pins) {
+    if (!pin.grabbed) continue;
+    Vec3 velocity = (pin.target - pin.position) / std::max(kGrabTimeConstant, h);
+    const double speed = velocity.norm();
+    if (speed > kMaxGrabSpeed) velocity *= kMaxGrabSpeed / speed;
+    if (velocity != pin.velocity) e.ws.invalidate();
+    pin.velocity = velocity;
+    d.v.row(pin.particle) = velocity.transpose().array();
+  }
+}
+
+void Simulation::World::move_pins(ClothData& d, double h) {
+  for (Pin& pin : d.pins) pin.position += h * pin.velocity;
+}
+
+// The state at the end of a healthy frame, kept for restore_last_good; copied band by band.
+void Simulation::World::keep_as_good(ClothEntry& e) {
+  ClothData& d = e.data;
+  const int bands = static_cast<int>(e.bands.size());
+  auto copy_rows = [&](int t) {
+    const auto [r0, r1] = detail::band_rows(t, bands, d.model.ny);
+    const Eigen::Index begin = static_cast<Eigen::Index>(r0) * d.model.nx;
+    const Eigen::Index count = static_cast<Eigen::Index>(r1 - r0) * d.model.nx;
+    d.good_x.middleRows(begin, count) = d.x.middleRows(begin, count);
+    d.good_v.middleRows(begin, count) = d.v.middleRows(begin, count);
+  };
+  parallel_for(executor, bands, copy_rows);
+  d.good_pins = d.pins;
+}
+
+}  // namespace drape

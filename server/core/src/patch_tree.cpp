@@ -1,0 +1,221 @@
+#include "patch_tree.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace drape::detail {
+
+NormalCone merge(const NormalCone& a, const NormalCone& b) {
+  if (!a.bounded() || !b.bounded()) return NormalCone::unbounded();
+  // The angle between the axes, as cosine and sine.
+  const double cos_between = std::clamp(a.axis.dot(b.axis), -1.0, 1.0);
+  const double sin_between = a.axis.cross(b.axis).norm();
+  // One holds the other when between + the smaller half-angle <= the larger: compare cosines of
+  // angles in [0, pi].
+  const auto holds = [&](const NormalCone& big, const NormalCone& small) {
+    const double cos_sum = cos_between * small.cos_half - sin_between * small.sin_half;
+    return cos_sum >= big.cos_half && cos_between >= big.cos_half;
+  };
+  if (holds(a, b)) return a;
+  if (holds(b, a)) return b;
+  // The smallest cone holding both spans from a's far edge to b's: its half-angle is half of
+  // S = between + both half-angles, its axis turned from a's by S / 2 - a's half-angle.
+  const double cos_ab = a.cos_half * b.cos_half - a.sin_half * b.sin_half;  // of the two half-angles' sum
+  const double sin_ab = a.sin_half * b.cos_half + a.cos_half * b.sin_half;
+  const double cos_s = cos_between * cos_ab - sin_between * sin_ab;
+  const double sin_s = sin_between * cos_ab + cos_between * sin_ab;
+  if (sin_s < 0.0 || cos_s <= -1.0) return NormalCone::unbounded();  // S >= pi
+  NormalCone out;
+  out.cos_half = std::sqrt(0.5 * (1.0 + cos_s));  // S / 2 in [0, pi / 2)
+  out.sin_half = std::sqrt(0.5 * (1.0 - cos_s));
+  if (!(sin_between > 0.0)) return {a.axis, out.cos_half, out.sin_half};
+  const double cos_turn = out.cos_half * a.cos_half + out.sin_half * a.sin_half;
+  const double sin_turn = out.sin_half * a.cos_half - out.cos_half * a.sin_half;
+  const Vec3 across = (b.axis - cos_between * a.axis) / sin_between;
+  out.axis = (cos_turn * a.axis + sin_turn * across).normalized();
+  return out;
+}
+
+void PatchTree::build(int nx, int ny) {
+  m_nodes.clear();
+  m_leaves.clear();
+  m_nx = nx;
+  m_ny = ny;
+  if (nx < 2 || ny < 2) return;
+  const int lx = (nx - 1 + kLeafCells - 1) / kLeafCells;
+  const int ly = (ny - 1 + kLeafCells - 1) / kLeafCells;
+  add(0, lx, 0, ly);
+  m_end_cones.assign(m_leaves.size(), NormalCone{});
+  m_kept = false;
+  m_cones_step = m_flat_step = -2;
+}
+
+// A node over leaves [lx0, lx1) x [ly0, ly1); its children halve each direction longer than one.
+int PatchTree::add(int lx0, int lx1, int ly0, int ly1) {
+  const int k = static_cast<int>(m_nodes.size());
+  Node n;
+  n.ci0 = lx0 * kLeafCells;
+  n.ci1 = std::min(lx1 * kLeafCells, m_nx - 1);
+  n.cj0 = ly0 * kLeafCells;
+  n.cj1 = std::min(ly1 * kLeafCells, m_ny - 1);
+  m_nodes.push_back(n);
+  if (lx1 - lx0 == 1 && ly1 - ly0 == 1) {
+    m_leaves.push_back(k);
+    return k;
+  }
+  const int mx = lx1 - lx0 > 1 ? (lx0 + lx1) / 2 : lx1;
+  const int my = ly1 - ly0 > 1 ? (ly0 + ly1) / 2 : ly1;
+  int children = 0;
+  int child[4];
+  for (const auto& [x0, x1] : {std::pair{lx0, mx}, std::pair{mx, lx1}}) {
+    for (const auto& [y0, y1] : {std::pair{ly0, my}, std::pair{my, ly1}}) {
+      if (x0 < x1 && y0 < y1) child[children++] = add(x0, x1, y0, y1);
+    }
+  }
+  Node& node = m_nodes[k];  // add() may have moved it
+  node.children = children;
+  std::copy(child, child + children, node.child);
+  return k;
+}
+
+bool PatchTree::touch(int a, int b) const {
+  const Node& p = m_nodes[a];
+  const Node& q = m_nodes[b];
+  return p.ci0 <= q.ci1 && q.ci0 <= p.ci1 && p.cj0 <= q.cj1 && q.cj0 <= p.cj1;
+}
+
+void PatchTree::refit_box(Node& leaf, const Field3& x0, const Field3& x1, double margin) const {
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (int j = leaf.cj0; j <= leaf.cj1; ++j) {
+    for (int c = 0; c < 3; ++c) {
+      const double* p0 = x0.col(c).data();
+      const double* p1 = x1.col(c).data();
+      for (int p = j * m_nx + leaf.ci0; p <= j * m_nx + leaf.ci1; ++p) {
+        lo[c] = std::min(lo[c], std::min(p0[p], p1[p]));
+        hi[c] = std::max(hi[c], std::max(p0[p], p1[p]));
+      }
+    }
+  }
+  leaf.box.lo = lo.array() - margin;
+  leaf.box.hi = hi.array() + margin;
+}
+
+// Each cell's normal n = (x_d - x_a) x (x_c - x_b) from its diagonals (a = (i, j), b = (i+1, j),
+// c = (i, j+1), d = (i+1, j+1)), summed into the axis; the half-angle's cosine is the smallest
+// (n . axis) / |n| over the cells. A cell facing away from the axis (or degenerate) leaves the
+// normals unbounded.
+NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
+  const double* px = x.col(0).data();
+  const double* py = x.col(1).data();
+  const double* pz = x.col(2).data();
+  m_normals.clear();
+  Vec3 sum = Vec3::Zero();
+  for (int j = leaf.cj0; j < leaf.cj1; ++j) {
+    for (int i = leaf.ci0; i < leaf.ci1; ++i) {
+      const int a = j * m_nx + i, b = a + 1, c = a + m_nx, d = c + 1;
+      const Vec3 diagonal(px[d] - px[a], py[d] - py[a], pz[d] - pz[a]);
+      const Vec3 other(px[c] - px[b], py[c] - py[b], pz[c] - pz[b]);
+      m_normals.push_back(diagonal.cross(other));
+      sum += m_normals.back();
+    }
+  }
+  const double length = sum.norm();
+  if (!(length > 0.0) || !std::isfinite(length)) return NormalCone::unbounded();
+  const Vec3 axis = sum / length;
+  double min_cos2 = 1.0;  // of (n . axis)^2 / |n|^2, no root per cell
+  for (const Vec3& n : m_normals) {
+    const double along = n.dot(axis);
+    if (!(along > 0.0)) return NormalCone::unbounded();
+    min_cos2 = std::min(min_cos2, along * along / n.squaredNorm());
+  }
+  return {axis, std::sqrt(min_cos2), std::sqrt(1.0 - min_cos2)};
+}
+
+// Whether every cell's normal n (as in cone_of) makes an angle below acos(kFlatCos) with the
+// unit axis, n . axis > kFlatCos |n|, tested as n . axis > 0 and (n . axis)^2 > kFlatCos^2 |n|^2
+// without a root or a division, row by row so that the loop vectorises.
+bool PatchTree::within(const Field3& x, const Vec3& axis) const {
+  const double* px = x.col(0).data();
+  const double* py = x.col(1).data();
+  const double* pz = x.col(2).data();
+  const double ax = axis.x(), ay = axis.y(), az = axis.z();
+  const double c2 = kFlatCos * kFlatCos;
+  long outside = 0;
+  for (int j = 0; j + 1 < m_ny; ++j) {
+    const double* x0 = px + static_cast<long>(j) * m_nx;
+    const double* y0 = py + static_cast<long>(j) * m_nx;
+    const double* z0 = pz + static_cast<long>(j) * m_nx;
+    const double* x1 = x0 + m_nx;
+    const double* y1 = y0 + m_nx;
+    const double* z1 = z0 + m_nx;
+    for (int i = 0; i + 1 < m_nx; ++i) {
+      const double dx = x1[i + 1] - x0[i], dy = y1[i + 1] - y0[i], dz = z1[i + 1] - z0[i];  // d - a
+      const double ox = x1[i] - x0[i + 1], oy = y1[i] - y0[i + 1], oz = z1[i] - z0[i + 1];  // c - b
+      const double nx = dy * oz - dz * oy, ny = dz * ox - dx * oz, nz = dx * oy - dy * ox;
+      const double along = nx * ax + ny * ay + nz * az;
+      const double n2 = nx * nx + ny * ny + nz * nz;
+      outside += (along > 0.0 && along * along > c2 * n2) ? 0 : 1;
+    }
+  }
+  return outside == 0;
+}
+
+// The direction of the sum of the cells' normals (zero if it has none).
+Vec3 PatchTree::mean_normal(const Field3& x) const {
+  Vec3 sum = Vec3::Zero();
+  for (int j = 0; j + 1 < m_ny; ++j) {
+    for (int i = 0; i + 1 < m_nx; ++i) {
+      const int a = j * m_nx + i, b = a + 1, c = a + m_nx, d = c + 1;
+      const Vec3 diagonal = (x.row(d) - x.row(a)).matrix().transpose();
+      const Vec3 other = (x.row(c) - x.row(b)).matrix().transpose();
+      sum += diagonal.cross(other);
+    }
+  }
+  const double length = sum.norm();
+  return length > 0.0 && std::isfinite(length) ? Vec3(sum / length) : Vec3::Zero();
+}
+
+bool PatchTree::stays_flat(const Field3& x0, const Field3& x1) {
+  if (empty()) return true;
+  bool start = m_kept && m_flat_step == m_step - 1 && m_end_flat;
+  if (!start) {
+    start = within(x0, m_flat_axis);
+    if (!start) {  // a second try about the mean normal of x0
+      const Vec3 axis = mean_normal(x0);
+      if (axis != Vec3::Zero()) {
+        m_flat_axis = axis;
+        start = within(x0, m_flat_axis);
+      }
+    }
+  }
+  m_end_flat = start && within(x1, m_flat_axis);
+  m_flat_step = m_step;
+  return m_end_flat;
+}
+
+void PatchTree::refit(const Field3& x0, const Field3& x1, double margin) {
+  const bool starts_known = m_kept && m_cones_step == m_step - 1;
+  for (std::size_t l = 0; l < m_leaves.size(); ++l) {
+    Node& leaf = m_nodes[m_leaves[l]];
+    refit_box(leaf, x0, x1, margin);
+    const NormalCone start = starts_known ? m_end_cones[l] : cone_of(leaf, x0);
+    m_end_cones[l] = cone_of(leaf, x1);
+    leaf.cone = merge(start, m_end_cones[l]);
+  }
+  m_cones_step = m_step;
+  // Parents come before their children: fold the leaves' boxes and cones up in reverse.
+  for (int k = static_cast<int>(m_nodes.size()) - 1; k >= 0; --k) {
+    Node& n = m_nodes[k];
+    if (n.children == 0) continue;
+    n.box = m_nodes[n.child[0]].box;
+    n.cone = m_nodes[n.child[0]].cone;
+    for (int c = 1; c < n.children; ++c) {
+      const Node& child = m_nodes[n.child[c]];
+      n.box.lo = n.box.lo.cwiseMin(child.box.lo);
+      n.box.hi = n.box.hi.cwiseMax(child.box.hi);
+      n.cone = merge(n.cone, child.cone);
+    }
+  }
+}
+
+}  // namespace drape::detail

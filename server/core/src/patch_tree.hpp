@@ -1,0 +1,101 @@
+#pragma once
+// The broad phase of contact between cloth surfaces: a bounding-volume tree over the lattice's
+// patches, refitted every step, never rebuilt while the lattice keeps its shape.
+//
+// The lattice's (nx - 1) x (ny - 1) cells are cut into leaf patches of at most kLeafCells x
+// kLeafCells cells; the tree halves a node's range of leaves along both lattice directions, so
+// that every node is a rectangle of cells and any two children of a node touch (share an edge or
+// a corner). Each node keeps
+//  - the box swept by its particles over the step (from x0 to x1), grown by a margin, and
+//  - a normal cone: an axis and a half-angle that bound the normals of its cells.
+// A connected surface whose normals all lie within a cone of half-angle below 90 degrees cannot
+// fold onto itself (Volino and Magnenat-Thalmann 1994: it projects one to one onto the plane
+// normal to the axis, as long as its boundary does, which a lattice patch's does unless it is
+// crumpled in its own plane). So a node whose cone stays below kFlatHalfAngle has no self-contact
+// candidates, nor does a pair of touching nodes whose union's cone does: a flat or gently curved
+// cloth costs one refit and one test at the root.
+
+#include <vector>
+
+#include "drape/core/obstacle.hpp"
+#include "drape/core/types.hpp"
+
+namespace drape::detail {
+
+constexpr int kLeafCells = 4;
+constexpr double kFlatCos = 0.36;  // cos of the flat cones' largest half-angle, 69 degrees: a margin below 90
+
+// A cone of directions: its unit axis and its half-angle as cosine and sine (no trigonometric
+// function is needed to merge cones or to test them).
+struct NormalCone {
+  Vec3 axis = Vec3::UnitZ();
+  double cos_half = 1.0;
+  double sin_half = 0.0;
+  bool bounded() const { return cos_half > 0.0; }  // half-angle below 90 degrees
+  bool flat() const { return cos_half > kFlatCos; }
+  static NormalCone unbounded() { return {Vec3::UnitZ(), -1.0, 0.0}; }
+};
+NormalCone merge(const NormalCone& a, const NormalCone& b);
+
+class PatchTree {
+ public:
+  struct Node {
+    int ci0 = 0, ci1 = 0, cj0 = 0, cj1 = 0;  // cells [ci0, ci1) x [cj0, cj1)
+    int child[4] = {-1, -1, -1, -1};
+    int children = 0;
+    Aabb box;
+    NormalCone cone;  // of the cells at both ends of the step
+  };
+
+  // For a lattice of nx x ny particles (no tree for a chain, which has no surface).
+  void build(int nx, int ny);
+  bool empty() const { return m_nodes.empty(); }
+  // Boxes of the particles' positions in x0 and x1 (n x 3) grown by `margin` (m), and normal
+  // cones of the cells in both. The cones of x0 are those of the last refit's x1 when that was
+  // the same state (keep_end_cones), computed afresh otherwise.
+  void refit(const Field3& x0, const Field3& x1, double margin);
+  // True if every cell's normal, in x0 and in x1, lies within kFlatCos of one axis: then the
+  // whole cloth is one flat node, and nothing else need be refitted for its self-contact. One
+  // vectorised pass over the cells of x1 per step, the verdict on x0 being the last step's on
+  // its x1 when that is the same state (keep_end_cones).
+  bool stays_flat(const Field3& x0, const Field3& x1);
+  // The state x1 of the last refit (and flatness test) is the next step's x0: nothing has moved
+  // it since.
+  // Called once after each step.
+  void keep_end_cones() {
+    m_kept = true;
+    ++m_step;
+  }
+  void forget_end_cones() {
+    m_kept = false;
+    ++m_step;
+  }
+  const Node& node(int k) const { return m_nodes[k]; }
+  int root() const { return 0; }
+  int nx() const { return m_nx; }
+  int ny() const { return m_ny; }
+  // Do the cell rectangles of nodes a and b touch or overlap?
+  bool touch(int a, int b) const;
+
+ private:
+  int add(int ci0, int ci1, int cj0, int cj1);  // the subtree of a rectangle of leaves
+  void refit_box(Node& leaf, const Field3& x0, const Field3& x1, double margin) const;
+  NormalCone cone_of(const Node& leaf, const Field3& x);
+  std::vector<Node> m_nodes;            // parents before their children
+  std::vector<int> m_leaves;            // node index of each leaf
+  std::vector<NormalCone> m_end_cones;  // per leaf, the cone of the last refit's x1
+  std::vector<Vec3> m_normals;          // scratch: one leaf's cell normals
+  bool within(const Field3& x, const Vec3& axis) const;
+  Vec3 mean_normal(const Field3& x) const;
+  // What the last step left: whether its end state is this step's start (m_kept), and at which
+  // step the leaf cones and the flatness verdict were last taken at a step's end.
+  bool m_kept = false;
+  long m_step = 0;
+  long m_cones_step = -2;
+  long m_flat_step = -2;
+  Vec3 m_flat_axis = Vec3::UnitZ();  // unit
+  bool m_end_flat = false;           // the last stays_flat's x1 was within kFlatCos of m_flat_axis
+  int m_nx = 0, m_ny = 0;
+};
+
+}  // namespace drape::detail
