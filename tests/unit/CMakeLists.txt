@@ -2,11 +2,13 @@ include(GoogleTest)
 
 add_executable(drape_core_tests
   test_analytic_spring.cpp
+  test_cloth_contact.cpp
   test_collisions.cpp
   test_convergence.cpp
   test_determinism.cpp
   test_energy.cpp
   test_health.cpp
+  test_intersections.cpp
   test_measure.cpp
   test_skips.cpp
   test_stability.cpp
@@ -14,7 +16,7 @@ add_executable(drape_core_tests
   test_validation.cpp
   test_wind.cpp
 )
-target_link_libraries(drape_core_tests PRIVATE drape_runtime GTest::gtest GTest::gtest_main)
+target_link_libraries(drape_core_tests PRIVATE drape_runtime drape_intersections GTest::gtest GTest::gtest_main)
 # test_measure.cpp checks internal helpers of the core directly.
 target_include_directories(drape_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/core/src)
 drape_target_defaults(drape_core_tests)

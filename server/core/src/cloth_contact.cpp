@@ -60,6 +60,11 @@ int ContactSolver::member_of(int s) const {
   return static_cast<int>(std::upper_bound(m_offset.begin(), m_offset.end(), s) - m_offset.begin()) - 1;
 }
 
+ContactSolver::Ref ContactSolver::ref_of(int s) const {
+  const int member = member_of(s);
+  return {member, s - m_offset[member]};
+}
+
 int ContactSolver::find(int s) {
   while (m_parent[s] != s) {
     m_parent[s] = m_parent[m_parent[s]];
@@ -177,6 +182,48 @@ void ContactSolver::leaf_pairs(int ma, int a, int mb, int b) {
   }
 }
 
+// The response acts along the face's normal (point-triangle) or the edges' common normal
+// (edge-edge), and only where the point projects into the face, or the edges' lines meet within
+// both edges, to within kInside of their size; elsewhere a neighbouring face or edge holds the
+// contact, and a normal tilted towards a corner or an end would push a sliding layer back.
+// Parallel edges (a common normal within 1e-6 of their lengths' product) get none either.
+Contact contact_frame(PairKind kind, const std::array<Vec3, 4>& at) {
+  Contact c;
+  if (kind == PairKind::point_triangle) {
+    const Vec3 &p = at[0], &a = at[1], &b = at[2], &q = at[3];
+    const Vec3 n = (b - a).cross(q - a);
+    const double n2 = n.squaredNorm();
+    if (!(n2 > 0.0) || !std::isfinite(n2)) return c;
+    // Barycentric coordinates of p's projection onto the plane, from the signed sub-areas.
+    const double u = (b - p).cross(q - p).dot(n) / n2, v = (q - p).cross(a - p).dot(n) / n2, w = 1.0 - u - v;
+    if (std::min({u, v, w}) < -kInside) return c;
+    const double cu = std::max(u, 0.0), cv = std::max(v, 0.0), cw = std::max(w, 0.0), sum = cu + cv + cw;
+    c.w = {1.0, -cu / sum, -cv / sum, -cw / sum};
+    c.normal = n / std::sqrt(n2);
+  } else {
+    const Vec3 e1 = at[1] - at[0], e2 = at[3] - at[2], r = at[0] - at[2];
+    const Vec3 n = e1.cross(e2);
+    const double n2 = n.squaredNorm();
+    if (!(n2 > 1e-12 * e1.squaredNorm() * e2.squaredNorm()) || !std::isfinite(n2)) return c;
+    // The lines' closest points a + s e1 and c + t e2, from (r + s e1 - t e2) . e1 = . e2 = 0.
+    const double aa = e1.squaredNorm(), bb = e1.dot(e2), ee = e2.squaredNorm(), cc = e1.dot(r), ff = e2.dot(r);
+    const double denominator = aa * ee - bb * bb;
+    const double s = (bb * ff - cc * ee) / denominator, t = (aa * ff - bb * cc) / denominator;
+    if (std::min(s, t) < -kInside || std::max(s, t) > 1.0 + kInside) return c;
+    const double cs = std::clamp(s, 0.0, 1.0), ct = std::clamp(t, 0.0, 1.0);
+    c.w = {1.0 - cs, cs, -(1.0 - ct), -ct};
+    c.normal = n / std::sqrt(n2);
+  }
+  Vec3 separation = Vec3::Zero();
+  for (int k = 0; k < 4; ++k) separation += c.w[k] * at[k];
+  c.distance = c.normal.dot(separation);
+  if (c.distance < 0.0) {  // the normal from the second feature towards the first
+    c.normal = -c.normal;
+    c.distance = -c.distance;
+  }
+  return c;
+}
+
 void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb) {
   Pair pair;
   pair.kind = kind;
@@ -191,80 +238,121 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
   }
   std::array<Vec3, 4> at;
   for (int k = 0; k < 4; ++k) at[k] = x0(pair.p[k]);
-  pair.start = closest(kind, at);
-  Vec3 separation = Vec3::Zero();
-  for (int k = 0; k < 4; ++k) separation += pair.start.w[k] * at[k];
-  // Features that touch at x0 have no direction between them: the triangle's normal, or the
-  // edges' common normal, stands in for it; with neither, the pair gets no response.
-  Vec3 normal = separation;
-  if (!(pair.start.distance > 0.0)) {
-    normal = kind == PairKind::point_triangle ? Vec3((at[2] - at[1]).cross(at[3] - at[1]))
-                                              : Vec3((at[1] - at[0]).cross(at[3] - at[2]));
-  }
-  const double length = normal.norm();
-  pair.normal = length > 0.0 && std::isfinite(length) ? Vec3(normal / length) : Vec3::Zero();
+  pair.contact = contact_frame(kind, at);
   pair.thickness = 0.5 * (m_members[ma].model->thickness + m_members[mb].model->thickness);
   m_pairs.push_back(pair);
 }
 
-void ContactSolver::move(Ref r, const Vec3& dx) {
-  const int s = slot(r);
-  if (!m_moved[s]) {
-    m_moved[s] = 1;
-    m_before[s] = x(r);
-    m_moved_slots.push_back(s);
-  }
-  m_members[r.member].x->row(r.particle) += dx.transpose().array();
-}
 
 // Stage 1, the speculative contacts (see cloth_contact.hpp). Returns the pairs that acted.
-std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
-  const double mu_s = params.static_friction, mu_k = params.kinetic_friction;
-  for (int iteration = 0; iteration < kIterations; ++iteration) {
-    for (Pair& pair : m_pairs) {
-      if (pair.normal == Vec3::Zero()) continue;
-      double weight = 0.0;  // W = sum w_k^2 / m_k, 1/kg
-      double share[4];
-      for (int k = 0; k < 4; ++k) {
-        share[k] = pair.start.w[k] * inverse_mass(pair.p[k]);
-        weight += pair.start.w[k] * share[k];
-      }
-      if (!(weight > 0.0)) continue;
-      const auto relative = [&] {  // sum_k w_k (x_k - x0_k): the separation's change, m
-        Vec3 r = Vec3::Zero();
-        for (int k = 0; k < 4; ++k) r += pair.start.w[k] * (x(pair.p[k]) - x0(pair.p[k]));
-        return r;
-      };
-      const double d0 = pair.start.distance;
-      const double target = d0 >= pair.thickness ? pair.thickness : std::min(pair.thickness, d0 + kRecoverySpeed * h);
-      const double gap = d0 + pair.normal.dot(relative());
-      // The correction c moves particle k by (share_k / W) c: the separation changes by c.
-      const double total = std::max(0.0, pair.normal_total + (target - gap));
-      const double dn = total - pair.normal_total;
-      pair.normal_total = total;
-      // Friction: the accumulated tangential correction T cancels the slip while |T| <= mu_s N,
-      // and is mu_k N long against it otherwise.
-      const Vec3 r = relative() + dn * pair.normal;
-      const Vec3 slip = r - pair.normal.dot(r) * pair.normal;
-      Vec3 tangent = pair.tangent_total - slip;
-      const double length = tangent.norm();
-      if (length > mu_s * total) tangent *= length > 0.0 ? mu_k * total / length : 0.0;
-      const Vec3 dt = tangent - pair.tangent_total;
-      pair.tangent_total = tangent;
-      const Vec3 correction = dn * pair.normal + dt;
-      if (correction == Vec3::Zero()) continue;
-      for (int k = 0; k < 4; ++k) {
-        if (share[k] != 0.0) move(pair.p[k], (share[k] / weight) * correction);
-      }
-    }
+// One projected Gauss-Seidel sweep of Coulomb contacts over the acting pairs, on a per-particle
+// quantity q (compact, indexed by the pairs' local particles): each pair's relative quantity
+//   r = sum_k w_k (q_k - base_k)
+// must keep n . r >= pair.lower; the accumulated normal change N >= 0 is what that takes, and
+// the accumulated tangential change T cancels the tangential part of r while |T| <= mu_s N and
+// is mu_k N long against it otherwise. A change c of r moves particle k by (share_k / W) c.
+double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, bool velocities,
+                            const ClothContact& params) {
+  double largest = 0.0;  // the largest change of any pair's r
+  for (Pair& pair : m_pairs) {
+    if (!(pair.weight > 0.0)) continue;
+    double& normal = velocities ? pair.impulse_total : pair.normal_total;
+    Vec3& tangential = velocities ? pair.tangent_impulse : pair.tangent_total;
+    if (velocities && !(pair.normal_total > 0.0)) continue;  // only pairs that acted
+    const Vec3& n = pair.contact.normal;
+    Vec3 r = Vec3::Zero();
+    for (int k = 0; k < 4; ++k) r += pair.contact.w[k] * (base ? Vec3(q[pair.local[k]] - (*base)[pair.local[k]]) : q[pair.local[k]]);
+    const double lower = velocities ? 0.0 : pair.lower;
+    const double total = std::max(0.0, normal + (lower - n.dot(r)));
+    const double dn = total - normal;
+    normal = total;
+    const Vec3 after = r + dn * n;
+    Vec3 tangent = tangential - (after - n.dot(after) * n);
+    const double length = tangent.norm();
+    if (length > params.static_friction * total) tangent *= length > 0.0 ? params.kinetic_friction * total / length : 0.0;
+    const Vec3 change = dn * n + (tangent - tangential);
+    tangential = tangent;
+    if (change == Vec3::Zero()) continue;
+    largest = std::max(largest, change.norm());
+    for (int k = 0; k < 4; ++k) q[pair.local[k]] += (pair.share[k] / pair.weight) * change;
   }
-  // Velocities follow the positions' changes.
-  for (int s : m_moved_slots) {
-    const int member = member_of(s);
-    const int p = s - m_offset[member];
-    const Vec3 change = x(Ref{member, p}) - m_before[s];
-    m_members[member].v->row(p) += (change / h).transpose().array();
-    m_members[member].touched = true;
+  return largest;
+}
+
+// Stage 1, the speculative contacts (see cloth_contact.hpp), on compact copies of the pairs'
+// particles. Returns the pairs that acted.
+std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
+  // Local copies: positions x (m), start positions x0 (m), velocities v (m/s).
+  m_local.assign(m_offset.back(), -1);
+  m_slots.clear();
+  for (Pair& pair : m_pairs) {
+    pair.weight = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const int s = slot(pair.p[k]);
+      if (m_local[s] < 0) {
+        m_local[s] = static_cast<int>(m_slots.size());
+        m_slots.push_back(s);
+      }
+      pair.local[k] = m_local[s];
+      pair.share[k] = pair.contact.w[k] * inverse_mass(pair.p[k]);
+      pair.weight += pair.contact.w[k] * pair.share[k];
+    }
+    if (pair.contact.normal == Vec3::Zero()) pair.weight = 0.0;  // no response frame
+    // The gap n . s at the step's end is held at the thickness d, or for a pair already closer
+    // at d0 + h kRecoverySpeed (at most d): n . sum_k w_k (x_k - x0_k) >= lower.
+    const double d0 = pair.contact.distance;
+    const double target = d0 >= pair.thickness ? pair.thickness : std::min(pair.thickness, d0 + kRecoverySpeed * h);
+    pair.lower = target - d0;
+  }
+  // Pairs whose gap at the step's end is more than half a thickness beyond their target are
+  // left out of the sweeps (the corrections of the others rarely move a particle that far, and
+  // the certificate covers every pair whatever the response did).
+  for (Pair& pair : m_pairs) {
+    if (!(pair.weight > 0.0)) continue;
+    Vec3 r = Vec3::Zero();
+    for (int k = 0; k < 4; ++k) r += pair.contact.w[k] * (x(pair.p[k]) - x0(pair.p[k]));
+    if (pair.contact.normal.dot(r) > pair.lower + 0.5 * pair.thickness) pair.weight = 0.0;
+  }
+  const std::size_t n = m_slots.size();
+  m_q.resize(n);
+  m_base.resize(n);
+  for (std::size_t l = 0; l < n; ++l) {
+    const int member = member_of(m_slots[l]);
+    const Ref r{member, m_slots[l] - m_offset[member]};
+    m_q[l] = x(r);
+    m_base[l] = x0(r);
+  }
+  m_start = m_q;
+  // Sweeps until no pair's separation changes by more than kConverged of its thickness.
+  double thinnest = 1e300;
+  for (const Pair& pair : m_pairs) thinnest = std::min(thinnest, pair.thickness);
+  for (int iteration = 0; iteration < kIterations; ++iteration) {
+    if (sweep(m_q, &m_base, false, params) <= kConverged * thinnest) break;
+  }
+  // Velocities follow the positions' changes, v += (x - x_before) / h. The corrections above
+  // undo the motion that the step's start velocity and half its acceleration make (x - x0 =
+  // v0 h + a h^2 / 2 to second order); the other half, by which the end velocity exceeds the
+  // mean one, is met by a velocity impulse per pair that acted: its relative normal velocity
+  // n . sum_k w_k v_k, if it still approaches, is taken away (an inelastic contact), and its
+  // relative tangential velocity meets Coulomb friction bounded by that impulse, as the
+  // displacements did.
+  m_velocity.resize(n);
+  for (std::size_t l = 0; l < n; ++l) {
+    const int member = member_of(m_slots[l]);
+    const Ref r{member, m_slots[l] - m_offset[member]};
+    m_velocity[l] = v(r) + (m_q[l] - m_start[l]) / h;
+  }
+  for (int iteration = 0; iteration < kIterations; ++iteration) {
+    if (sweep(m_velocity, nullptr, true, params) <= kConverged * thinnest / h) break;
+  }
+  m_largest_move = 0.0;
+  for (std::size_t l = 0; l < n; ++l) {
+    m_largest_move = std::max(m_largest_move, (m_q[l] - m_start[l]).norm());
+    if (m_q[l] == m_start[l] && m_velocity[l] == v(ref_of(m_slots[l]))) continue;
+    const Ref r = ref_of(m_slots[l]);
+    m_members[r.member].x->row(r.particle) = m_q[l].transpose().array();
+    m_members[r.member].v->row(r.particle) = m_velocity[l].transpose().array();
+    m_members[r.member].touched = true;
   }
   std::uint64_t acted = 0;
   for (const Pair& pair : m_pairs) {
@@ -377,9 +465,6 @@ void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothCont
     for (std::size_t k = 0; k < members.size(); ++k) {
       for (const Pin& pin : *members[k].pins) m_pinned[m_offset[k] + pin.particle] = 1;
     }
-    m_moved.assign(m_offset.back(), 0);
-    m_before.resize(m_offset.back());
-    m_moved_slots.clear();
     m_parent.clear();
     m_zone_slots.clear();
     for (const Pair& pair : m_pairs) {
@@ -387,9 +472,14 @@ void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothCont
       if (pair.p[3].member != pair.p[0].member) ++m_members[pair.p[3].member].stats->candidates;
     }
     counters.contact_candidates += m_pairs.size();
+    double thinnest = 1e300;
+    for (int k = 0; k < m_member_count; ++k) thinnest = std::min(thinnest, m_members[k].model->thickness);
     const std::uint64_t acted = respond(h, params);
     counters.contacts += acted;
-    if (acted > 0) find_pairs(params, skips);  // the boxes swept to the responded positions
+    // The boxes were grown by half a thickness on each side: a response that moved no particle
+    // farther than that leaves every pair whose boxes swept to the new positions touch (without
+    // growth) among those found. Otherwise they are found again.
+    if (m_largest_move >= 0.5 * thinnest) find_pairs(params, skips);
     int failing = 0;
     for (int round = 0; round < kMostZoneRounds; ++round) {
       failing = certify_and_zone(h);

@@ -19,8 +19,10 @@
 //     tangential relative displacement over the step: it is removed while it is at most mu_s
 //     times the normal correction (sticking), and shortened by mu_k times it otherwise. The
 //     pairs are visited in a fixed order, kIterations times (projected Gauss-Seidel, the total
-//     normal correction of a pair kept >= 0); each changed particle's velocity changes by its
-//     position change / h.
+//     normal correction of a pair kept >= 0); each moved particle's velocity changes by its
+//     position's change / h, and then each pair that acted gets a velocity impulse: an
+//     approaching relative normal velocity is taken away (an inelastic contact), with Coulomb
+//     friction on the relative tangential velocity bounded by it (kIterations sweeps again).
 //  2. Guarantee. Every candidate pair is certified never to touch as its particles move linearly
 //     from x0 to their final positions (certify_apart). By induction from an intersection-free
 //     state, a motion in which no point-triangle and no edge-edge pair touches leaves no two
@@ -46,9 +48,21 @@
 namespace drape::detail {
 
 constexpr int kIterations = 8;
+constexpr double kConverged = 1e-6;  // a sweep that changes no separation by more than this (of the thickness) ends them
 constexpr double kRecoverySpeed = 0.1;       // m/s, the most an overlap is undone per second
 constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction of the thickness
 constexpr int kMostZoneRounds = 64;
+constexpr double kInside = 0.01;  // a response's reach past a face's or an edge's end, of its size
+
+// Where and along what a pair's response acts (see contact_frame): the separation
+//   s = sum_k w_k x_k  (as in Closest),  distance = n . s >= 0 at x0,
+// with n the unit normal from the second feature towards the first; a zero normal: none.
+struct Contact {
+  std::array<double, 4> w{};
+  Vec3 normal = Vec3::Zero();
+  double distance = 0.0;  // m
+};
+Contact contact_frame(PairKind kind, const std::array<Vec3, 4>& x0);
 
 // One cloth taking part in a contact pass.
 struct ContactMember {
@@ -92,11 +106,16 @@ class ContactSolver {
   struct Pair {
     PairKind kind;
     Ref p[4];
-    Closest start;                      // closest points at x0
-    Vec3 normal;                        // unit, at x0, from the second feature towards the first (zero: none)
+    Contact contact;                    // the response's frame, at x0
     double thickness;                   // m
     double normal_total = 0.0;          // accumulated normal correction, m
     Vec3 tangent_total = Vec3::Zero();  // accumulated friction correction, m
+    double impulse_total = 0.0;           // accumulated normal velocity change, m/s
+    Vec3 tangent_impulse = Vec3::Zero();  // accumulated friction velocity change, m/s
+    int local[4];                         // the particles' places in the response's copies
+    double share[4];                      // w_k / m_k, 1/kg
+    double weight;                        // W = sum_k w_k^2 / m_k, 1/kg (0: no response)
+    double lower;                         // the least n . sum_k w_k (x_k - x0_k), m
   };
 
   void find_pairs(const ClothContact& params, const Skips& skips);
@@ -108,9 +127,11 @@ class ContactSolver {
   std::uint64_t respond(double h, const ClothContact& params);
   int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
   void mark_uncertified();
-  void move(Ref r, const Vec3& dx);
+  double sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, bool velocities, const ClothContact& params);
+  Ref ref_of(int slot) const;
   Vec3 x0(Ref r) const { return m_members[r.member].x0->row(r.particle).transpose(); }
   Vec3 x(Ref r) const { return m_members[r.member].x->row(r.particle).transpose(); }
+  Vec3 v(Ref r) const { return m_members[r.member].v->row(r.particle).transpose(); }
   int slot(Ref r) const { return m_offset[r.member] + r.particle; }
   int member_of(int slot) const;
   double inverse_mass(Ref r) const { return m_pinned[slot(r)] ? 0.0 : m_inverse_mass[r.member]; }
@@ -122,9 +143,10 @@ class ContactSolver {
   std::vector<char> m_pinned;          // per slot
   std::vector<double> m_inverse_mass;  // per member, 1/kg
   std::vector<Pair> m_pairs;
-  std::vector<Vec3> m_before;  // per slot, the position before the response (m)
-  std::vector<char> m_moved;   // per slot: m_before holds it
-  std::vector<int> m_moved_slots;
+  // The response's compact copies of the pairs' particles.
+  std::vector<int> m_local;  // per slot, its local index (-1: none)
+  std::vector<int> m_slots;  // per local index, its slot
+  std::vector<Vec3> m_q, m_base, m_start, m_velocity;  // x, x0, x before the response (m); v (m/s)
   std::vector<int> m_parent;        // impact zones: union-find over slots (empty until needed)
   std::vector<int> m_zone_slots;    // slots in some zone
   std::vector<char> m_zoned;        // per slot: in some zone
@@ -132,6 +154,7 @@ class ContactSolver {
   std::vector<double> m_zone_mass;  // per zone root: sum of m (kg), or -1 with a pin
   LeafFeatures m_first, m_second;   // the two leaves of a leaf pair
   std::uint64_t m_tests = 0;        // feature box tests
+  double m_largest_move = 0.0;  // m, the farthest the response moved a particle
 };
 
 }  // namespace drape::detail

@@ -28,7 +28,8 @@ FrameReport Simulation::World::advance(double duration) {
 }
 
 // The cloths to step this frame, in groups that step together: with contact between cloths, the
-// cloths whose bounds, grown by a reach of 2 (|v|max T + |g| T^2) plus their thickness, overlap
+// cloths whose bounds, grown by a reach of 2 (|v|max T + |g| T^2) plus their thickness (|v|max
+// the fastest particle's speed now, pins' included), overlap
 // (and a sleeping cloth that an awake one may reach wakes up to join it); otherwise each awake
 // cloth alone. Groups and their members are in the order of the cloths' ids.
 std::vector<std::vector<ClothEntry*>> Simulation::World::contact_groups(double duration) {
@@ -49,8 +50,8 @@ std::vector<std::vector<ClothEntry*>> Simulation::World::contact_groups(double d
     for (int k = 0; k < n; ++k) {
       const ClothData& d = candidates[k]->data;
       Aabb box = awake[k] ? detail::bounds(d.x) : d.sleep_box;
-      const double grow =
-          awake[k] ? 2.0 * (d.max_speed * duration + d.model.forces.gravity.norm() * duration * duration) : 0.0;
+      const double speed = awake[k] ? std::sqrt(d.v.square().rowwise().sum().maxCoeff()) : 0.0;
+      const double grow = 2.0 * (speed * duration + d.model.forces.gravity.norm() * duration * duration);
       box.lo.array() -= grow + d.model.thickness;
       box.hi.array() += grow + d.model.thickness;
       reach[k] = box;

@@ -22,7 +22,7 @@
 
 namespace drape::detail {
 
-constexpr int kLeafCells = 4;
+constexpr int kLeafCells = 2;
 constexpr double kFlatCos = 0.36;  // cos of the flat cones' largest half-angle, 69 degrees: a margin below 90
 
 // A cone of directions: its unit axis and its half-angle as cosine and sine (no trigonometric
