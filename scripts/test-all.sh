@@ -42,6 +42,10 @@ cat "$container_log"
 [ "$container_status" -eq 0 ] || exit "$container_status"
 
 echo "== AddressSanitizer + UBSan tests =="
+# The contact scenes that check every frame with the exact (multiprecision) intersection count
+# run in the Release build only: sanitized, each takes minutes. Their cheaper siblings (bad
+# input, the intersection check's own cases, layers on a slope) run here.
+heavy_contact='ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -j2 -E "$rate_test" -LE 'web|browser|container|bench'
+  ctest --preset asan -j2 -E "$rate_test|$heavy_contact" -LE 'web|browser|container|bench'
 

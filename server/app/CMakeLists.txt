@@ -12,6 +12,11 @@ target_include_directories(drape_intersections PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_include_directories(drape_intersections SYSTEM PRIVATE ${CGAL_INCLUDE_DIR})
 target_link_libraries(drape_intersections PUBLIC drape::core)
 drape_target_defaults(drape_intersections)
+if(DRAPE_SANITIZE)
+  # CGAL's MP_Float (its exact number type without GMP) shifts negative values left, which
+  # UBSan reports; GCC defines that shift as the multiplication it means.
+  target_compile_options(drape_intersections PRIVATE -fno-sanitize=shift)
+endif()
 
 add_executable(drape main.cpp run_command.cpp serve_command.cpp health_command.cpp bench/bench_command.cpp
                      bench/report.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/stream.cpp

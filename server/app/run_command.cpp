@@ -193,6 +193,12 @@ int run_simulation(const RunOptions& o) {
   summary["wall"] = wall;
   summary["realtime_factor"] = wall > 0.0 ? sim.time() / wall : 0.0;
   summary["ns_per_particle_step"] = ns_per_particle_step;
+  const WorkCounters& work = sim.counters();
+  summary["contact"] = {{"box_tests", work.contact_tests},
+                        {"candidates", work.contact_candidates},
+                        {"contacts", work.contacts},
+                        {"fallbacks", work.contact_fallbacks},
+                        {"steps", work.steps}};
   summary["cloths"] = json::array();
   for (ClothId id : sim.cloth_ids()) {
     const Energy e = sim.energy(id);

@@ -63,6 +63,13 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
     if (const std::string why = validate(stepping); !why.empty())
       return ProtocolError{code::out_of_range, "integrator: " + why, "integrator"};
   }
+  ClothContact contact;
+  if (auto it = scene.find("cloth_contact"); it != scene.end()) {
+    protocol::apply_cloth_contact(*it, contact);
+    if (const std::string why = validate(contact); !why.empty())
+      return ProtocolError{code::out_of_range, "cloth_contact: " + why, "cloth_contact"};
+  }
+  sim->set_cloth_contact(contact);
   long total = 0;
   const json cloths = scene.value("cloths", json::array());
   for (std::size_t k = 0; k < cloths.size(); ++k) {
@@ -179,6 +186,14 @@ Applied ServedWorld::apply(const protocol::Command& command) {
     sim.set_stepping(stepping);
     return success();
   }
+  if (type == "set_cloth_contact") {
+    ClothContact contact = sim.cloth_contact();
+    protocol::apply_cloth_contact(body, contact);
+    if (const std::string why = validate(contact); !why.empty())
+      return failure(code::out_of_range, why, "kinetic_friction");
+    sim.set_cloth_contact(contact);
+    return success();
+  }
   if (type == "add_obstacle" || type == "update_obstacle" || type == "remove_obstacle")
     return obstacle_command(command);
   if (type == "pin" || type == "unpin" || type == "grab" || type == "release") return pin_command(command);
@@ -224,6 +239,8 @@ Applied ServedWorld::set_parameters(const protocol::Command& command) {
     sim.set_material(id, spec.material);
     sim.set_forces(id, spec.forces);
     if (body.contains("particle_mass")) sim.set_particle_mass(id, spec.particle_mass);
+    if (body.contains("thickness") || body.contains("self_collision"))
+      sim.set_surface(id, spec.thickness, spec.self_collision);
     m_labels[id] = updated[k].second;
   }
   return success();
@@ -448,6 +465,7 @@ json ServedWorld::state_json(std::uint32_t shown_at) const {
           {"steps_left", m_steps_left},
           {"scene", m_scene_name},
           {"integrator", protocol::integrator_json(sim.stepping())},
+          {"cloth_contact", protocol::cloth_contact_json(sim.cloth_contact())},
           {"cloths", std::move(cloths)},
           {"obstacles", std::move(obstacles)},
           {"snapshots", std::move(snapshots)},

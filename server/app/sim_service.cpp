@@ -280,6 +280,7 @@ void SimService::publish_stats(Clock::time_point now) {
     const ClothHealth& health = sim.health(id);
     any_diverged = any_diverged || health.divergence_count > 0;
     const int substeps = sim.substeps_for(id, frame_duration);
+    const ContactStats& contact = sim.contact_stats(id);
     cloths.push_back(
         {{"id", id},
          {"particles", sim.model(id).particle_count()},
@@ -289,7 +290,12 @@ void SimService::publish_stats(Clock::time_point now) {
          {"energy", {{"kinetic", e.kinetic}, {"elastic", e.elastic}, {"gravity", e.gravity}, {"total", e.total()}}},
          {"max_strain", sim.max_strain(id)},
          {"asleep", sim.asleep(id)},
-         {"divergence_count", health.divergence_count}});
+         {"divergence_count", health.divergence_count},
+         {"contact",
+          {{"candidates", contact.candidates},
+           {"contacts", contact.contacts},
+           {"fallbacks", contact.fallbacks},
+           {"failures", contact.failures}}}});
   }
   net::Audience audience;
   {

@@ -129,7 +129,12 @@ std::vector<Field> parameter_fields() {
           positive("particle_mass", "kg", "mass of every particle", 1e2, "0.001"),
           vec3("gravity", "m/s^2", "gravitational acceleration g", 1e3, "[0, -9.8, 0]"),
           number("damping", "N*s/m", "global damping: F = -c v on every particle", 0, 1e3, false, "0"),
-          object("wind", wind_def(), "wind acting on this cloth")};
+          object("wind", wind_def(), "wind acting on this cloth"),
+          positive("thickness", "m",
+                   "contact keeps the cloth's surface this far from itself and other cloths (at most half the "
+                   "smaller lattice spacing; default a quarter of it)",
+                   1),
+          boolean("self_collision", "contact of the cloth with itself", "true")};
 }
 
 // Shape, resolution, placement and pins: changing these rebuilds the cloth.
@@ -213,6 +218,19 @@ const ObjectDef& integrator_fields_def() {
   return def;
 }
 
+std::vector<Field> cloth_contact_fields() {
+  return {boolean("enabled", "contact between different cloths", "true"),
+          number("static_friction", "",
+                 "mu_s between cloth layers: they stick while the slip is within mu_s times the push", 0, 100, false,
+                 "0.3"),
+          number("kinetic_friction", "", "mu_k <= mu_s between sliding layers", 0, 100, false, "0.25")};
+}
+
+const ObjectDef& cloth_contact_fields_def() {
+  static const ObjectDef def{"cloth_contact", "Contact between cloth surfaces, world-wide.", cloth_contact_fields()};
+  return def;
+}
+
 const ObjectDef& scene_fields_def() {
   static const ObjectDef def{
       "scene",
@@ -221,6 +239,7 @@ const ObjectDef& scene_fields_def() {
        integer("version", "scene format version", 1, 1, "1"), boolean("paused", "start paused", "false"),
        boolean("sleep", "let cloths at rest sleep (skip their steps until something changes)", "true"),
        object("integrator", integrator_fields_def(), "time stepping"),
+       object("cloth_contact", cloth_contact_fields_def(), "contact between cloths and friction between layers"),
        object("cloths", cloth_fields_def(), "the cloths, given ids 0, 1, ... in order", Kind::object_array),
        object("obstacles", obstacle_fields_def(), "the obstacles, given ids 0, 1, ... in order", Kind::object_array)}};
   return def;
@@ -272,6 +291,10 @@ std::vector<ObjectDef> build_messages() {
                       {integer("frames", "frames to advance", 1, 100000, "1")}));
   m.push_back(
       message("set_integrator", "Changes the time stepping; omitted fields keep their values.", integrator_fields()));
+  m.push_back(message("set_cloth_contact",
+                      "Changes contact between cloths and the friction between layers; omitted fields keep their "
+                      "values.",
+                      cloth_contact_fields()));
   m.push_back(message("add_obstacle", "Adds an obstacle. The reply carries its id.", obstacle_fields(true)));
   m.push_back(message("update_obstacle", "Changes an obstacle; omitted fields keep their values.",
                       concat(std::vector<Field>{obstacle_target()}, obstacle_fields(false))));

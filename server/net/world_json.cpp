@@ -53,6 +53,18 @@ void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
     read_vec(*it, "velocity", spec.forces.wind.velocity);
     read(*it, "coefficient", spec.forces.wind.coefficient);
   }
+  if (auto it = fields.find("thickness"); it != fields.end()) spec.thickness = it->get<double>();
+  read(fields, "self_collision", spec.self_collision);
+}
+
+void apply_cloth_contact(const json& fields, ClothContact& contact) {
+  read(fields, "enabled", contact.enabled);
+  read(fields, "static_friction", contact.static_friction);
+  read(fields, "kinetic_friction", contact.kinetic_friction);
+}
+
+json cloth_contact_json(const ClothContact& c) {
+  return {{"enabled", c.enabled}, {"static_friction", c.static_friction}, {"kinetic_friction", c.kinetic_friction}};
 }
 
 void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label) {
@@ -165,6 +177,8 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
              {"coefficient", spec.forces.wind.coefficient}}},
            {"pins", pin_preset_name(spec.pins)},
            {"pinned", std::move(pinned)},
+           {"thickness", sim.model(id).thickness},
+           {"self_collision", spec.self_collision},
            {"divergence_count", health.divergence_count}};
   if (!label.name.empty()) out["name"] = label.name;
   if (spec.areal_density > 0) out["areal_density"] = spec.areal_density;

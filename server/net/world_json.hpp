@@ -35,6 +35,9 @@ void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label);
 void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label);
 // integrator fields onto the stepping settings.
 void apply_integrator(const json& fields, Stepping& stepping);
+// cloth_contact fields (scene, set_cloth_contact) onto the world's settings.
+void apply_cloth_contact(const json& fields, ClothContact& contact);
+json cloth_contact_json(const ClothContact& contact);
 // obstacle fields onto an obstacle.
 void apply_obstacle_fields(const json& fields, Obstacle& obstacle);
 

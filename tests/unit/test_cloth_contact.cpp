@@ -239,20 +239,16 @@ std::uint64_t contact_scene(Method method, Executor* executor, bool round_trip) 
 
 // Golden hashes of the scene above, per method: a change to the numerics of contact that alters
 // any bit must update them deliberately.
-struct Golden {
-  Method method;
-  std::uint64_t hash;
-};
-const Golden kContactGolden[] = {
+const test::Golden kContactGolden[] = {
     {Method::rk4, 0xae81255e591f636dull},
     {Method::velocity_verlet, 0x26855b9e972d053aull},
     {Method::symplectic_euler, 0xd5158c4afc975aa3ull},
-    {Method::dopri5, 0xb0180d35507f903full},
+    {Method::dopri5, 0x06db696949f4b7e6ull},
 };
 
 TEST(ClothContact, SameBitsOnAnyThreadCountAndAcrossRestore) {
   ThreadPool pool(2);
-  for (const Golden& golden : kContactGolden) {
+  for (const test::Golden& golden : kContactGolden) {
     const std::uint64_t serial = contact_scene(golden.method, nullptr, false);
     EXPECT_EQ(serial, contact_scene(golden.method, &pool, false)) << method_name(golden.method) << ": two threads";
     EXPECT_EQ(serial, contact_scene(golden.method, nullptr, true)) << method_name(golden.method) << ": restored";

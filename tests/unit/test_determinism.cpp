@@ -70,11 +70,7 @@ std::uint64_t run_scene(Method method, Executor* executor) {
 
 // Golden hashes of the scene above, per method. A change to the numerics that alters any bit of
 // the result must update them deliberately.
-struct Golden {
-  Method method;
-  std::uint64_t hash;
-};
-const Golden kGolden[] = {
+const test::Golden kGolden[] = {
     {Method::rk4, 0xea815081ff2f4045ull},
     {Method::velocity_verlet, 0x82da87959a85ec8bull},
     {Method::symplectic_euler, 0x72d92ac96640b317ull},
@@ -84,7 +80,7 @@ const Golden kGolden[] = {
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {
   ThreadPool pool(2);
   ThreeBands three;
-  for (const Golden& golden : kGolden) {
+  for (const test::Golden& golden : kGolden) {
     const std::uint64_t serial = run_scene(golden.method, nullptr);
     EXPECT_EQ(serial, run_scene(golden.method, nullptr)) << method_name(golden.method) << ": run to run";
     EXPECT_EQ(serial, run_scene(golden.method, &pool)) << method_name(golden.method) << ": two threads";

@@ -29,6 +29,13 @@ inline std::uint64_t state_hash(const Simulation& sim) {
   return hash;
 }
 
+// A golden hash of a scene run with a method: a change to the numerics that alters any bit of
+// the result must update it deliberately.
+struct Golden {
+  Method method;
+  std::uint64_t hash;
+};
+
 // Runs `frames` frames of `frame` seconds.
 inline void run_frames(Simulation& sim, int frames, double frame) {
   for (int f = 0; f < frames; ++f) sim.advance(frame);

@@ -75,7 +75,7 @@ export function decodeFrame(buffer, out = null) {
 // Field names, units and ranges: PROTOCOL.md's field reference.
 export const COMMANDS = Object.freeze([
   'get_state', 'set_params', 'set_material', 'add_cloth', 'reset', 'remove_cloth', 'pause', 'resume', 'step',
-  'set_integrator', 'add_obstacle', 'update_obstacle', 'remove_obstacle', 'pin', 'unpin', 'grab', 'release',
+  'set_integrator', 'set_cloth_contact', 'add_obstacle', 'update_obstacle', 'remove_obstacle', 'pin', 'unpin', 'grab', 'release',
   'subscribe', 'load_scene', 'snapshot', 'restore',
 ]);
 

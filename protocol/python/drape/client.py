@@ -349,11 +349,15 @@ class Client:
         gravity: Optional[Vector] = None,
         damping: Optional[float] = None,
         wind: Optional[Dict[str, Any]] = None,
+        thickness: Optional[float] = None,
+        self_collision: Optional[bool] = None,
     ):
         """Changes forces of one cloth (or all, with ``cloth`` None), keeping its motion.
 
         structural, shear, flex: ``spring(stiffness N/m, damping N*s/m)``; particle_mass, kg;
-        gravity, m/s^2; damping, global N*s/m; wind: ``wind(model, velocity m/s, coefficient)``.
+        gravity, m/s^2; damping, global N*s/m; wind: ``wind(model, velocity m/s, coefficient)``;
+        thickness: contact thickness, m (at most half the lattice spacing); self_collision: contact
+        of the cloth with itself.
         """
         return await self.command(
             "set_params",
@@ -365,6 +369,8 @@ class Client:
             gravity=gravity,
             damping=damping,
             wind=wind,
+            thickness=thickness,
+            self_collision=self_collision,
         )
 
     async def set_material(self, preset: str, cloth: Optional[int] = None):
@@ -438,6 +444,22 @@ class Client:
             safety=safety,
             tolerance=tolerance,
             max_substeps=max_substeps,
+        )
+
+    async def set_cloth_contact(
+        self,
+        enabled: Optional[bool] = None,
+        *,
+        static_friction: Optional[float] = None,
+        kinetic_friction: Optional[float] = None,
+    ):
+        """Changes contact between cloths (omitted fields are kept).
+
+        enabled: contact between different cloths; static_friction >= kinetic_friction >= 0: the
+        Coulomb friction between touching layers.
+        """
+        return await self.command(
+            "set_cloth_contact", enabled=enabled, static_friction=static_friction, kinetic_friction=kinetic_friction
         )
 
     async def add_obstacle(self, shape: str, **fields: Any) -> int:

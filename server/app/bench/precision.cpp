@@ -71,6 +71,9 @@ Run integrate(const ReferenceScene& scene, const Stepping& stepping) {
   Simulation sim;
   sim.set_sleep(SleepSettings{false});
   const ClothId id = scene.build(sim);
+  // The suite measures the integrators: contact of the cloth with itself, which has its own
+  // suite (drape bench contact), stays out of the reference scenes.
+  sim.set_surface(id, std::nullopt, false);
   sim.set_stepping(stepping);
   Run run;
   const double frame = scene.horizon / scene.frames;

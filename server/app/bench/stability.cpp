@@ -32,6 +32,7 @@ constexpr int kBisectionCloth = 16;  // particles per side
 
 ClothSpec free_cloth(double k, double mass) {
   ClothSpec spec = scenes::swinging_cloth(kBisectionCloth, k, mass, 0.0);
+  spec.self_collision = false;  // the suite measures the integrators, not contact
   spec.pins = PinPreset::none;
   spec.forces.gravity = Vec3::Zero();
   return spec;
@@ -137,6 +138,9 @@ double log_uniform(std::mt19937_64& rng, double lo, double hi) {
 void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   auto pick = [&](int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng); };
+  ClothContact apart;  // contact between the cloths, like their self-contact, is not this suite's matter
+  apart.enabled = false;
+  sim.set_cloth_contact(apart);
   constexpr double g = 9.8;  // m/s^2
   const int cloths = 1 + pick(2);
   for (int c = 0; c < cloths; ++c) {
@@ -170,6 +174,7 @@ void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
                               std::min(c_most, log_uniform(rng, 1e-4, 1e-1))};
     }
     spec.pins = static_cast<PinPreset>(pick(4));
+    spec.self_collision = false;
     sim.add_cloth(spec);
   }
   Aabb cloths_box;

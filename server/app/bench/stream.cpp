@@ -116,7 +116,7 @@ struct Options {
 // so that the pinned edge's springs stay below the divergence limit (strain 10) at n = 256,
 // where a 256-particle column hanging from one spring stretches by about 16 * m * g (canvas):
 // two top corners and full gravity diverge within a second. Sleeping is off, so every frame
-// carries the cloth.
+// carries the cloth; self-contact is off, so that the simulation stays cheap as it swings.
 json scene_json(int n) {
   return json{{"name", "stream_" + std::to_string(n)},
               {"description", "stream benchmark: a swinging cloth"},
@@ -132,6 +132,7 @@ json scene_json(int n) {
                  {"gravity", {0, -0.2, 0}},
                  {"material", "canvas"},
                  {"pins", "top_edge"},
+                 {"self_collision", false},
                  {"origin", {-1, 0, 0}},
                  {"u_axis", {1, 0, 0}},
                  {"v_axis", {0, 0, 1}}}}}};

@@ -73,8 +73,24 @@ int ContactSolver::find(int s) {
   return s;
 }
 
+// A leaf's features with their boxes, gathered once per search.
+const LeafFeatures& ContactSolver::features(int member, int node) {
+  CachedFeatures& c = m_features[member][node];  // sized by find_pairs
+  if (c.search != m_search) {
+    const ContactMember& m = m_members[member];
+    c.features.gather(*m.tree, node, *m.x0, *m.x, 0.5 * m.model->thickness);
+    c.search = m_search;
+  }
+  return c.features;
+}
+
 void ContactSolver::find_pairs(const ClothContact& params, const Skips& skips) {
   m_pairs.clear();
+  ++m_search;
+  if (m_features.size() < static_cast<std::size_t>(m_member_count)) m_features.resize(m_member_count);
+  for (int k = 0; k < m_member_count; ++k) {
+    if (m_features[k].size() < m_members[k].tree->node_count()) m_features[k].resize(m_members[k].tree->node_count());
+  }
   // A member's tree is refitted if it may meet another member, or itself unless it stays flat.
   const bool between = params.enabled && m_member_count > 1;
   for (int k = 0; k < m_member_count; ++k) {
@@ -152,14 +168,10 @@ void ContactSolver::distant_pairs(int ma, int a, int mb, int b, const Skips& ski
 
 // The feature pairs of two leaves (or of one leaf with itself) whose swept boxes overlap.
 void ContactSolver::leaf_pairs(int ma, int a, int mb, int b) {
-  const ContactMember& first = m_members[ma];
-  const ContactMember& second = m_members[mb];
   const bool same_cloth = ma == mb;
   const bool same_leaf = same_cloth && a == b;
-  m_first.gather(*first.tree, a, *first.x0, *first.x, 0.5 * first.model->thickness);
-  if (!same_leaf) m_second.gather(*second.tree, b, *second.x0, *second.x, 0.5 * second.model->thickness);
-  const LeafFeatures& fa = m_first;
-  const LeafFeatures& fb = same_leaf ? m_first : m_second;
+  const LeafFeatures& fa = features(ma, a);
+  const LeafFeatures& fb = features(mb, b);
   const auto points_on_triangles = [&](const LeafFeatures& points, int mp, const LeafFeatures& triangles, int mt) {
     for (const Feature& p : points.points) {
       for (const Feature& t : triangles.triangles) {
@@ -236,13 +248,24 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
     pair.p[2] = {mb, pb[0]};
     pair.p[3] = {mb, pb[1]};
   }
-  std::array<Vec3, 4> at;
-  for (int k = 0; k < 4; ++k) at[k] = x0(pair.p[k]);
-  pair.contact = contact_frame(kind, at);
   pair.thickness = 0.5 * (m_members[ma].model->thickness + m_members[mb].model->thickness);
+  // A pair whose features stay farther apart than their thickness over the whole step needs
+  // neither a response nor a certificate: with m the motion bound of certify_apart, the
+  // distance never falls below its value at the step's middle minus m.
+  std::array<Vec3, 4> at, end, middle;
+  Vec3 mean = Vec3::Zero();
+  for (int k = 0; k < 4; ++k) {
+    at[k] = x0(pair.p[k]);
+    end[k] = x(pair.p[k]);
+    middle[k] = 0.5 * (at[k] + end[k]);
+    mean += 0.25 * (end[k] - at[k]);
+  }
+  double m = 0.0;
+  for (int k = 0; k < 4; ++k) m = std::max(m, (end[k] - at[k] - mean).norm());
+  if (closest(kind, middle).distance > pair.thickness + m * (1.0 + 1e-12)) return;
+  pair.contact = contact_frame(kind, at);
   m_pairs.push_back(pair);
 }
-
 
 // Stage 1, the speculative contacts (see cloth_contact.hpp). Returns the pairs that acted.
 // One projected Gauss-Seidel sweep of Coulomb contacts over the acting pairs, on a per-particle
@@ -254,14 +277,15 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
 double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, bool velocities,
                             const ClothContact& params) {
   double largest = 0.0;  // the largest change of any pair's r
-  for (Pair& pair : m_pairs) {
-    if (!(pair.weight > 0.0)) continue;
+  for (int index : m_active) {
+    Pair& pair = m_pairs[index];
     double& normal = velocities ? pair.impulse_total : pair.normal_total;
     Vec3& tangential = velocities ? pair.tangent_impulse : pair.tangent_total;
     if (velocities && !(pair.normal_total > 0.0)) continue;  // only pairs that acted
     const Vec3& n = pair.contact.normal;
     Vec3 r = Vec3::Zero();
-    for (int k = 0; k < 4; ++k) r += pair.contact.w[k] * (base ? Vec3(q[pair.local[k]] - (*base)[pair.local[k]]) : q[pair.local[k]]);
+    for (int k = 0; k < 4; ++k)
+      r += pair.contact.w[k] * (base ? Vec3(q[pair.local[k]] - (*base)[pair.local[k]]) : q[pair.local[k]]);
     const double lower = velocities ? 0.0 : pair.lower;
     const double total = std::max(0.0, normal + (lower - n.dot(r)));
     const double dn = total - normal;
@@ -269,7 +293,8 @@ double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base,
     const Vec3 after = r + dn * n;
     Vec3 tangent = tangential - (after - n.dot(after) * n);
     const double length = tangent.norm();
-    if (length > params.static_friction * total) tangent *= length > 0.0 ? params.kinetic_friction * total / length : 0.0;
+    if (length > params.static_friction * total)
+      tangent *= length > 0.0 ? params.kinetic_friction * total / length : 0.0;
     const Vec3 change = dn * n + (tangent - tangential);
     tangential = tangent;
     if (change == Vec3::Zero()) continue;
@@ -323,6 +348,10 @@ std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
     m_base[l] = x0(r);
   }
   m_start = m_q;
+  m_active.clear();
+  for (int k = 0; k < static_cast<int>(m_pairs.size()); ++k) {
+    if (m_pairs[k].weight > 0.0) m_active.push_back(k);
+  }
   // Sweeps until no pair's separation changes by more than kConverged of its thickness.
   double thinnest = 1e300;
   for (const Pair& pair : m_pairs) thinnest = std::min(thinnest, pair.thickness);

@@ -48,7 +48,8 @@
 namespace drape::detail {
 
 constexpr int kIterations = 8;
-constexpr double kConverged = 1e-6;  // a sweep that changes no separation by more than this (of the thickness) ends them
+constexpr double kConverged =
+    1e-6;  // a sweep that changes no separation by more than this (of the thickness) ends them
 constexpr double kRecoverySpeed = 0.1;       // m/s, the most an overlap is undone per second
 constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction of the thickness
 constexpr int kMostZoneRounds = 64;
@@ -106,10 +107,10 @@ class ContactSolver {
   struct Pair {
     PairKind kind;
     Ref p[4];
-    Contact contact;                    // the response's frame, at x0
-    double thickness;                   // m
-    double normal_total = 0.0;          // accumulated normal correction, m
-    Vec3 tangent_total = Vec3::Zero();  // accumulated friction correction, m
+    Contact contact;                      // the response's frame, at x0
+    double thickness;                     // m
+    double normal_total = 0.0;            // accumulated normal correction, m
+    Vec3 tangent_total = Vec3::Zero();    // accumulated friction correction, m
     double impulse_total = 0.0;           // accumulated normal velocity change, m/s
     Vec3 tangent_impulse = Vec3::Zero();  // accumulated friction velocity change, m/s
     int local[4];                         // the particles' places in the response's copies
@@ -123,6 +124,7 @@ class ContactSolver {
   void touching_pairs(int member, int a, int b, const Skips& skips);
   void distant_pairs(int ma, int a, int mb, int b, const Skips& skips);
   void leaf_pairs(int ma, int a, int mb, int b);
+  const LeafFeatures& features(int member, int node);
   void add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb);
   std::uint64_t respond(double h, const ClothContact& params);
   int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
@@ -143,17 +145,24 @@ class ContactSolver {
   std::vector<char> m_pinned;          // per slot
   std::vector<double> m_inverse_mass;  // per member, 1/kg
   std::vector<Pair> m_pairs;
+  std::vector<int> m_active;  // the pairs the response sweeps
   // The response's compact copies of the pairs' particles.
-  std::vector<int> m_local;  // per slot, its local index (-1: none)
-  std::vector<int> m_slots;  // per local index, its slot
+  std::vector<int> m_local;                            // per slot, its local index (-1: none)
+  std::vector<int> m_slots;                            // per local index, its slot
   std::vector<Vec3> m_q, m_base, m_start, m_velocity;  // x, x0, x before the response (m); v (m/s)
-  std::vector<int> m_parent;        // impact zones: union-find over slots (empty until needed)
-  std::vector<int> m_zone_slots;    // slots in some zone
-  std::vector<char> m_zoned;        // per slot: in some zone
-  std::vector<Vec3> m_zone_sum;     // per zone root: sum of m dx (kg m), or the pins' dx (m)
-  std::vector<double> m_zone_mass;  // per zone root: sum of m (kg), or -1 with a pin
-  LeafFeatures m_first, m_second;   // the two leaves of a leaf pair
-  std::uint64_t m_tests = 0;        // feature box tests
+  std::vector<int> m_parent;                           // impact zones: union-find over slots (empty until needed)
+  std::vector<int> m_zone_slots;                       // slots in some zone
+  std::vector<char> m_zoned;                           // per slot: in some zone
+  std::vector<Vec3> m_zone_sum;                        // per zone root: sum of m dx (kg m), or the pins' dx (m)
+  std::vector<double> m_zone_mass;                     // per zone root: sum of m (kg), or -1 with a pin
+  // Per member and tree node, the leaf's features as gathered by search m_search.
+  struct CachedFeatures {
+    LeafFeatures features;
+    long search = -1;
+  };
+  std::vector<std::vector<CachedFeatures>> m_features;
+  long m_search = 0;
+  std::uint64_t m_tests = 0;    // feature box tests
   double m_largest_move = 0.0;  // m, the farthest the response moved a particle
 };
 

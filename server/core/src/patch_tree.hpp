@@ -71,6 +71,7 @@ class PatchTree {
     ++m_step;
   }
   const Node& node(int k) const { return m_nodes[k]; }
+  std::size_t node_count() const { return m_nodes.size(); }
   int root() const { return 0; }
   int nx() const { return m_nx; }
   int ny() const { return m_ny; }

@@ -165,6 +165,16 @@ void Simulation::set_particle_mass(ClothId id, double mass) {
   m_world->rebuild(e);
 }
 
+void Simulation::set_surface(ClothId id, std::optional<double> thickness, bool self_collision) {
+  ClothEntry& e = m_world->cloth(id);
+  e.data.spec.thickness = thickness;
+  e.data.spec.self_collision = self_collision;
+  const ClothModel surface = make_cloth_model(e.data.spec);
+  e.data.model.thickness = surface.thickness;
+  e.data.model.self_collision = self_collision;
+  World::wake(e);
+}
+
 namespace {
 std::vector<Pin>::iterator find_pin(std::vector<Pin>& pins, int particle) {
   return std::lower_bound(pins.begin(), pins.end(), particle, [](const Pin& pin, int p) { return pin.particle < p; });

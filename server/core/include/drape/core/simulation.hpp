@@ -152,6 +152,8 @@ class Simulation {
   void set_material(ClothId id, const Material& material);
   void set_forces(ClothId id, const ExternalForces& forces);
   void set_particle_mass(ClothId id, double mass);
+  // Its surface for contact: thickness (unset: the default for its lattice) and self-contact.
+  void set_surface(ClothId id, std::optional<double> thickness, bool self_collision);
 
   // --- pins and grabs ---
   void pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity = Vec3::Zero());
