@@ -392,7 +392,15 @@ TEST_F(Server, HttpServesFilesHealthAndRefusesTraversal) {
 }
 
 TEST_F(Server, TwentyClientsKeepTheirRateWhileOneIsStalled) {
-  start(hanging_scene(64));
+  // What is measured is the network's fan-out, so the 64 x 64 cloth is cheap to step whatever the
+  // machine: heavy particles under weak gravity, symplectic Euler with steps of up to a frame
+  // (three steps a frame, as in drape bench stream), so that the simulation leaves the frame's
+  // time to the sending. A canvas cloth at the default mass takes 19 ms a frame on a 2 GHz core.
+  json scene = hanging_scene(64);
+  scene["cloths"][0]["particle_mass"] = 0.2;
+  scene["cloths"][0]["gravity"] = {0, -0.2, 0};
+  scene["integrator"] = {{"method", "symplectic_euler"}, {"dt", 1.0 / 60.0}};
+  start(scene);
   test::StalledClient stalled("127.0.0.1", m_server->port());
   ASSERT_TRUE(stalled.handshake_ok());
   std::vector<std::unique_ptr<WsClient>> clients;
