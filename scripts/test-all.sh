@@ -8,8 +8,9 @@
 #     -march=native; -O1 compiles a fifth faster than -O2 and runs these tests as fast): the
 #     core, protocol and server tests, the golden-hash determinism tests among them (so two
 #     builds with different optimisation and instruction sets must give the same bits), and
-#     the Python tests against the sanitized server (the end-to-end rate test and the drape
-#     bench checks run in the Release build only: sanitizers slow them by design).
+#     the Python client's tests against the sanitized server (the end-to-end rate test, the drape
+#     bench checks, the replay, the examples and the heaviest contact scenes run in the Release
+#     build only: sanitizers slow them by design).
 # Tests run two at a time (ctest -j2), except the one that asserts a rate against the wall clock
 # (20 clients keep 60 frames/s while one stalls), which runs alone after the others: a test
 # beside it on a 2-core machine would take the CPU its rate needs.
@@ -42,10 +43,14 @@ cat "$container_log"
 [ "$container_status" -eq 0 ] || exit "$container_status"
 
 echo "== AddressSanitizer + UBSan tests =="
-# The contact scenes that check every frame with the exact (multiprecision) intersection count
-# run in the Release build only: sanitized, each takes minutes. Their cheaper siblings (bad
-# input, the intersection check's own cases, layers on a slope) run here.
-heavy_contact='ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)'
+# The contact scenes that check every frame with the exact (multiprecision) intersection count,
+# and the run of every shipped scene (the fold, the stack and the twist among them), run in the
+# Release build only: sanitized, each takes many minutes. Their cheaper siblings (bad input, the
+# intersection check's own cases, layers on a slope, turning edges and spinning obstacles) run
+# here. Of the Python tests, the client's (every command against the sanitized server) run here;
+# the replay and the examples, which drive long simulations rather than new server paths, run in
+# the Release build.
+heavy='ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging|python_(replay|examples)'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -j2 -E "$rate_test|$heavy_contact" -LE 'web|browser|container|bench'
+  ctest --preset asan -j2 -E "$rate_test|$heavy" -LE 'web|browser|container|bench'
 

@@ -19,7 +19,7 @@ if(DRAPE_SANITIZE)
 endif()
 
 add_executable(drape main.cpp run_command.cpp serve_command.cpp health_command.cpp bench/bench_command.cpp
-                     bench/report.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/stream.cpp
+                     bench/contact.cpp bench/report.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/stream.cpp
                      bench/throughput.cpp)
 target_link_libraries(drape PRIVATE drape_runtime drape_intersections drape_ws drape_ws_client drape::asio CLI11::CLI11)
 target_compile_definitions(drape PRIVATE DRAPE_WEB_DIR="${DRAPE_WEB_DIR}" DRAPE_SCENE_DIR="${DRAPE_SCENE_DIR}"

@@ -3,6 +3,7 @@ add_library(drape_core
   src/accelerations.cpp
   src/cloth.cpp
   src/cloth_contact.cpp
+  src/contact_pairs.cpp
   src/contact_geometry.cpp
   src/forces.cpp
   src/frame.cpp

@@ -88,6 +88,9 @@ std::vector<std::string> names_of(std::initializer_list<Enum> values, NameOf nam
 std::vector<std::string> pin_preset_names() {
   return names_of({PinPreset::none, PinPreset::top_corners, PinPreset::top_edge, PinPreset::nail}, pin_preset_name);
 }
+std::vector<std::string> edge_names() {
+  return names_of({LatticeEdge::left, LatticeEdge::right, LatticeEdge::bottom, LatticeEdge::top}, lattice_edge_name);
+}
 std::vector<std::string> wind_model_names() {
   return names_of({WindModel::none, WindModel::viscous, WindModel::aerodynamic}, wind_model_name);
 }
@@ -137,6 +140,20 @@ std::vector<Field> parameter_fields() {
           boolean("self_collision", "contact of the cloth with itself", "true")};
 }
 
+const ObjectDef& edge_pin_def() {
+  static const ObjectDef def{
+      "edge_pin",
+      "An edge of the lattice held by pins that turn together about the axis along angular_velocity through the "
+      "edge's midpoint (where the cloth is built); a zero angular_velocity holds it still.",
+      {required(choice("edge", "left: column i = 0, right: i = nx - 1, bottom: row j = 0, top: j = ny - 1",
+                       edge_names())),
+       vec3("angular_velocity", "rad/s", "the edge's spin omega: it turns by |omega| t about omega", 1e3,
+            "[0, 0, 0]"),
+       number("angle", "rad", "the whole turn, after which the edge holds still (0: it turns on)", 0.0, 1e6, false,
+              "0")}};
+  return def;
+}
+
 // Shape, resolution, placement and pins: changing these rebuilds the cloth.
 std::vector<Field> geometry_fields() {
   return {positive("width", "m", "size along u_axis", 100, "1"),
@@ -150,7 +167,9 @@ std::vector<Field> geometry_fields() {
           positive("areal_density", "kg/m^2", "if given, particle mass = density * width * height / (nx * ny)", 1e3),
           choice("material", "material preset; explicit structural/shear/flex values override it",
                  material_preset_names(), "canvas"),
-          choice("pins", "pin layout: the top edge is row j = ny - 1", pin_preset_names(), "none")};
+          choice("pins", "pin layout: the top edge is row j = ny - 1", pin_preset_names(), "none"),
+          object("edge_pins", edge_pin_def(), "edges held, still or turning, after the pins' layout",
+                 Kind::object_array)};
 }
 
 const ObjectDef& cloth_fields_def() {
@@ -170,6 +189,10 @@ std::vector<Field> obstacle_fields(bool shape_required) {
   return {shape,
           vec3("center", "m", "sphere or box centre; for a plane, a point on it", 1e4, "[0, 0, 0]"),
           vec3("velocity", "m/s", "constant velocity: the obstacle moves as center + velocity * t", 1e3, "[0, 0, 0]"),
+          vec3("angular_velocity", "rad/s",
+               "constant spin omega about the centre: the surface at p moves at velocity + omega x (p - center), "
+               "which friction passes on to the cloth",
+               1e3, "[0, 0, 0]"),
           positive("radius", "m", "sphere radius", 1e3, "0.25"),
           vec3("half_extents", "m", "box half sizes along its local axes, each > 0", 1e3, "[0.25, 0.25, 0.25]"),
           [] {

@@ -83,6 +83,16 @@ void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label) 
     label.material = it->get<std::string>();
   }
   if (auto it = fields.find("pins"); it != fields.end()) spec.pins = *parse_pin_preset(it->get<std::string>());
+  if (auto it = fields.find("edge_pins"); it != fields.end()) {
+    spec.edge_pins.clear();
+    for (const json& e : *it) {
+      EdgePin edge;
+      edge.edge = *parse_lattice_edge(e["edge"].get<std::string>());
+      read_vec(e, "angular_velocity", edge.angular_velocity);
+      read(e, "angle", edge.angle);
+      spec.edge_pins.push_back(edge);
+    }
+  }
   apply_parameters(fields, spec, label);
   read(fields, "areal_density", spec.areal_density);
 }
@@ -102,6 +112,7 @@ void apply_obstacle_fields(const json& fields, Obstacle& obstacle) {
     obstacle.shape = *parse_obstacle_shape(it->get<std::string>());
   read_vec(fields, "center", obstacle.center);
   read_vec(fields, "velocity", obstacle.velocity);
+  read_vec(fields, "angular_velocity", obstacle.angular_velocity);
   read(fields, "radius", obstacle.radius);
   read_vec(fields, "half_extents", obstacle.half_extents);
   if (auto it = fields.find("orientation"); it != fields.end()) {
@@ -154,8 +165,16 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
   for (const Pin& pin : sim.pins(id)) {
     json p{{"particle", pin.particle}, {"position", vec_json(pin.position)}, {"velocity", vec_json(pin.velocity)}};
     if (pin.grabbed) p["target"] = vec_json(pin.target);
+    if (pin.angular_velocity != Vec3::Zero()) {
+      p["pivot"] = vec_json(pin.pivot);
+      p["angular_velocity"] = vec_json(pin.angular_velocity);
+    }
     pinned.push_back(std::move(p));
   }
+  json edge_pins = json::array();
+  for (const EdgePin& e : spec.edge_pins)
+    edge_pins.push_back(
+        {{"edge", lattice_edge_name(e.edge)}, {"angular_velocity", vec_json(e.angular_velocity)}, {"angle", e.angle}});
   json out{{"id", id},
            {"material", label.material},
            {"width", spec.width},
@@ -176,6 +195,7 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
              {"velocity", vec_json(spec.forces.wind.velocity)},
              {"coefficient", spec.forces.wind.coefficient}}},
            {"pins", pin_preset_name(spec.pins)},
+           {"edge_pins", std::move(edge_pins)},
            {"pinned", std::move(pinned)},
            {"thickness", sim.model(id).thickness},
            {"self_collision", spec.self_collision},
@@ -191,6 +211,7 @@ json obstacle_json(const Simulation& sim, ObstacleId id) {
            {"shape", obstacle_shape_name(o.shape)},
            {"center", vec_json(o.center)},
            {"velocity", vec_json(o.velocity)},
+           {"angular_velocity", vec_json(o.angular_velocity)},
            {"static_friction", o.contact.static_friction},
            {"kinetic_friction", o.contact.kinetic_friction},
            {"restitution", o.contact.restitution},

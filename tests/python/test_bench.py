@@ -113,7 +113,7 @@ class Bench(unittest.TestCase):
                 elif scene != "no client connected":  # the skips of the core change no bit
                     self.assertEqual(row["max_difference_m"], 0)
         for scene in ("no wind, damped springs", "no wind, undamped springs", "8 obstacles far from the cloth",
-                      "no client connected"):
+                      "no client connected", "hanging cloth, self-collision on", "two cloths 1 m apart"):
             self.assertEqual(rows[scene]["work_skipped"], 0, scene)
         # the integrator updates only free particles: n - 1 of n rows, then half the cloth
         top_edge = rows["top edge pinned"]
@@ -124,6 +124,38 @@ class Bench(unittest.TestCase):
         self.assertGreaterEqual(rows["8 obstacles far from the cloth"]["work_not_skipped"], 8 * (n2 - 2))
         # both encodings of one frame: a 64-byte header each, and 12 (f32) and 6 (q16) bytes a particle
         self.assertEqual(rows["no client connected"]["work_not_skipped"], 2 * 64 + 18 * n2)
+
+    def test_contact(self):
+        suite, files = self.run_suite("contact")
+        self.check_files(suite, files)
+        self.assertEqual(set(files), {"contact.csv", "contact_cost.svg", "contact_tunnelling.csv",
+                                      "contact_tunnelling.svg"})
+        rows = {r["scene"]: r for r in suite["tables"]["contact"]}
+        self.assertEqual(set(rows), {"hanging", "fold", "stack", "twist", "spin"})
+        for row in rows.values():  # no features within the thickness at all: infinitely far, null in JSON
+            if row["min_distance_over_thickness"] is None:
+                row["min_distance_over_thickness"] = float("inf")
+        for scene, row in rows.items():
+            with self.subTest(scene=scene):
+                self.assertEqual((row["intersecting_pairs_max"], row["failures"]), (0, 0))
+                if scene != "twist":  # its wrung rope is pressed tighter than the thickness: reported, not promised
+                    self.assertGreaterEqual(row["min_distance_over_thickness"], 0.5)
+                self.assertGreater(row["min_distance_over_thickness"], 0)  # apart, not touching
+                self.assertGreater(row["ms_per_frame_on"], 0)
+                self.assertEqual(row["particles"], (4 if scene == "stack" else 1) * row["n"] ** 2)
+        # The hanging cloth never touches itself; the fold and the stack do, and without contact
+        # they pass through themselves and each other.
+        self.assertEqual(rows["hanging"]["contacts_per_frame"], 0)
+        for scene in ("fold", "stack", "twist"):
+            self.assertGreater(rows[scene]["contacts_per_frame"], 0, scene)
+            self.assertGreater(rows[scene]["intersecting_pairs_without_contact"], 0, scene)
+        speeds = [r["speed_m_per_s"] for r in suite["tables"]["contact_tunnelling"]]
+        self.assertEqual(speeds, [1, 5, 10, 20])
+        for row in suite["tables"]["contact_tunnelling"]:
+            with self.subTest(speed=row["speed_m_per_s"]):
+                self.assertEqual((row["intersecting_pairs_max"], row["failures"]), (0, 0))
+                self.assertGreaterEqual(row["min_distance_over_thickness"], 0.5)
+                self.assertGreater(row["contacts"], 0)
 
     def test_stream(self):
         suite, files = self.run_suite("stream")

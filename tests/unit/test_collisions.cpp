@@ -166,6 +166,89 @@ TEST(Collisions, FrictionUsesTheObstacleVelocity) {
   EXPECT_NEAR(sim.positions(id)(0, 1), 0.0, 1e-12);
 }
 
+// A turntable: the pair rests on the floor at 0.3 m from the axis of the floor's spin at omega
+// about y. Friction drags it until it sticks, moving with the surface beneath it at omega x r
+// (|v| = omega r, tangential); the floor's normal, along the spin, stays put.
+TEST(Collisions, FrictionUsesTheSpinningSurfaceVelocity) {
+  Simulation sim;
+  const ClothId id = add_resting_pair(sim);
+  Obstacle turntable;
+  turntable.shape = ObstacleShape::plane;
+  turntable.center = {0.0, 0.0, -0.3};  // the pair at r = (0.05 +- 0.05, 0, 0.3) from the axis
+  const double omega = 2.0;             // rad/s
+  turntable.angular_velocity = {0.0, omega, 0.0};
+  turntable.contact = {1.0, 0.8, 0.0, 0.0};
+  sim.add_obstacle(turntable);
+  Stepping stepping;
+  stepping.dt = 1e-3;
+  sim.set_stepping(stepping);
+  test::run_frames(sim, 30, 0.01);
+  const Vec3 normal = sim.obstacle(0).normal;
+  EXPECT_NEAR((normal - Vec3::UnitY()).norm(), 0.0, 1e-12);
+  for (int p = 0; p < 2; ++p) {
+    const Vec3 x = sim.positions(id).row(p).transpose(), v = sim.velocities(id).row(p).transpose();
+    const Vec3 r = x - turntable.center;
+    const Vec3 surface = Vec3(0.0, omega, 0.0).cross(Vec3(r.x(), 0.0, r.z()));
+    EXPECT_NEAR((v - surface).norm(), 0.0, 0.02 * surface.norm()) << p;  // the pair's spring pulls them a little
+    EXPECT_NEAR(x.y(), 0.0, 1e-9);
+  }
+}
+
+// A cloth dropped onto a sphere spinning about the vertical at 2 rev/s is turned by friction:
+// after a second its particles near the top circle the axis in the sphere's sense, none inside.
+TEST(Collisions, SpinningSphereTurnsTheClothThatRestsOnIt) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  ClothSpec spec = scenes::swinging_cloth(16, 800.0, 1e-3, 0.05);
+  spec.pins = PinPreset::none;
+  spec.width = spec.height = 0.4;
+  spec.origin = {-0.2, 0.35, 0.2};
+  spec.self_collision = false;
+  const ClothId id = sim.add_cloth(spec);
+  Obstacle ball;
+  ball.radius = 0.3;
+  ball.angular_velocity = {0.0, 4.0 * kPi, 0.0};
+  ball.contact = {0.8, 0.6, 0.0, 0.0};
+  sim.add_obstacle(ball);
+  double worst = 0.0, turning = 0.0;
+  for (int frame = 0; frame < 60; ++frame) {
+    sim.advance(1.0 / 60.0);
+    worst = std::max(worst, deepest(sim, id, sim.obstacle(0)));
+  }
+  EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+  EXPECT_LT(worst, 1e-9);
+  // Mean angular velocity about y of the particles, (r x v)_y / |r_xz|^2, against omega.
+  int counted = 0;
+  for (Eigen::Index p = 0; p < sim.positions(id).rows(); ++p) {
+    const Vec3 x = sim.positions(id).row(p).transpose(), v = sim.velocities(id).row(p).transpose();
+    const double r2 = x.x() * x.x() + x.z() * x.z();
+    if (r2 < 0.01 * 0.01) continue;
+    turning += (x.z() * v.x() - x.x() * v.z()) / r2;
+    ++counted;
+  }
+  turning /= counted;
+  EXPECT_GT(turning, 0.3 * 4.0 * kPi) << "rad/s about y";
+  EXPECT_LT(turning, 1.05 * 4.0 * kPi) << "rad/s about y";
+}
+
+// A spinning box turns its axes by omega t; a spinning sphere keeps its shape and centre.
+TEST(Collisions, SpinningObstaclesTurnAboutTheirCentres) {
+  Obstacle box;
+  box.shape = ObstacleShape::box;
+  box.center = {1.0, 0.0, 0.0};
+  box.angular_velocity = {0.0, 0.0, 0.5 * kPi};  // a quarter turn per second about z
+  const Obstacle later = moved(box, 1.0);
+  EXPECT_NEAR((later.center - box.center).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((later.rotation.col(0) - Vec3::UnitY()).norm(), 0.0, 1e-12);  // x turned onto y
+  EXPECT_NEAR((surface_velocity(box, {1.0, 1.0, 0.0}) - Vec3(-0.5 * kPi, 0.0, 0.0)).norm(), 0.0, 1e-15);
+  Obstacle ball;
+  ball.angular_velocity = {1.0, 2.0, 3.0};
+  ball.velocity = {0.5, 0.0, 0.0};
+  const Obstacle rolled = moved(ball, 2.0);
+  EXPECT_EQ(rolled.center, Vec3(1.0, 0.0, 0.0));
+  EXPECT_EQ(rolled.rotation, ball.rotation);
+}
+
 // A particle pair resting on a floor that rises at 0.5 m/s is lifted with it.
 TEST(Collisions, RisingFloorLiftsWhatRestsOnIt) {
   Simulation sim;

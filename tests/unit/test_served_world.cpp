@@ -106,6 +106,40 @@ TEST(ServedWorld, TopologyTrianglesAreCounterClockwiseAboutTheClothNormal) {
   EXPECT_GT((b - a).cross(d - a).dot(ClothSpec{}.u_axis.cross(ClothSpec{}.v_axis)), 0.0);
 }
 
+// Edges that turn and obstacles that spin: set, echoed by the state, and bad values refused by
+// name with the world unchanged.
+TEST(ServedWorld, TurningEdgesAndSpinningObstaclesAreSetAndBadOnesRefused) {
+  auto world = world_with(hanging_scene("none"));
+  const json edges = json::array({{{"edge", "left"}, {"angular_velocity", {3.0, 0, 0}}, {"angle", 6.0}},
+                                  {{"edge", "top"}}});
+  ASSERT_FALSE(world->apply(command({{"type", "reset"}, {"cloth", 0}, {"edge_pins", edges}})).error);
+  const json cloth = world->state_json(world->frame())["cloths"][0];
+  EXPECT_EQ(cloth["edge_pins"][0]["angle"], 6.0);
+  EXPECT_EQ(cloth["edge_pins"][1]["angular_velocity"], json::array({0.0, 0.0, 0.0}));
+  EXPECT_EQ(world->simulation().pins(0).size(), 16u + 15u);  // the left column and the top row share a corner
+  EXPECT_EQ(cloth["pinned"][0]["angular_velocity"], json::array({3.0, 0.0, 0.0}));
+  const std::size_t pins = world->simulation().pins(0).size();
+  for (const json& bad : {json{{"edge", "middle"}}, json{{"edge", "left"}, {"angular_velocity", {0, 2e3, 0}}},
+                          json{{"edge", "left"}, {"angle", -1.0}}, json{{"angular_velocity", {1, 0, 0}}}}) {
+    SCOPED_TRACE(bad.dump());
+    const protocol::CheckResult checked =
+        protocol::check_message(json{{"type", "reset"}, {"cloth", 0}, {"edge_pins", {bad}}}.dump());
+    ASSERT_FALSE(checked.command);
+    EXPECT_NE(checked.error.field.find("edge_pins[0]"), std::string::npos) << checked.error.field;
+  }
+  EXPECT_EQ(world->simulation().pins(0).size(), pins);
+
+  const Applied added = world->apply(
+      command({{"type", "add_obstacle"}, {"shape", "sphere"}, {"angular_velocity", {0, 12.5, 0}}}));
+  ASSERT_FALSE(added.error);
+  EXPECT_EQ(world->state_json(world->frame())["obstacles"][0]["angular_velocity"], json::array({0.0, 12.5, 0.0}));
+  const protocol::CheckResult spin = protocol::check_message(
+      json{{"type", "update_obstacle"}, {"obstacle", 0}, {"angular_velocity", {0, 1e9, 0}}}.dump());
+  ASSERT_FALSE(spin.command);
+  EXPECT_NE(spin.error.field.find("angular_velocity"), std::string::npos) << spin.error.field;
+  EXPECT_EQ(world->simulation().obstacle(0).angular_velocity, Vec3(0.0, 12.5, 0.0));
+}
+
 TEST(ServedWorld, PinsHoldGrabsDragAndBadParticlesAreRefused) {
   auto world = world_with(hanging_scene("none"));
   Simulation& sim = world->simulation();

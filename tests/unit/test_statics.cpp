@@ -58,6 +58,44 @@ TEST(Statics, HangingClothSettlesToZeroNetForce) {
   EXPECT_GT(sim.max_strain(id), 0.0);
 }
 
+// Edges turning about the line between their midpoints: every pin ends each step on its circle,
+// at the angle omega t, for every stable method (explicit Euler has no stable step for springs
+// but a vanishing one, which auto stepping would take), and holds still once it has turned by
+// its angle.
+TEST(Statics, TurningEdgesFollowTheirCirclesAndStopAtTheirAngle) {
+  for (Method method : {Method::symplectic_euler, Method::velocity_verlet, Method::rk4, Method::dopri5}) {
+    Simulation sim;
+    sim.set_sleep(SleepSettings{false});
+    ClothSpec spec = scenes::hanging_cloth(9);
+    spec.pins = PinPreset::none;
+    const double omega = kPi, angle = 1.5 * kPi;  // rad/s, rad: 1.5 s of turning
+    spec.edge_pins = {{LatticeEdge::left, {omega, 0.0, 0.0}, angle}, {LatticeEdge::right, {-omega, 0.0, 0.0}, angle}};
+    spec.self_collision = false;  // the pins' paths are the point here (the twist scene has contact)
+    const ClothId id = sim.add_cloth(spec);
+    Stepping stepping;  // auto steps, under the stable step
+    stepping.method = method;
+    stepping.tolerance = 1e-5;
+    sim.set_stepping(stepping);
+    const Field3 start = sim.positions(id);
+    ASSERT_EQ(sim.pins(id).size(), 18u);
+    const Vec3 pivot = Vec3(-0.5, 1.0, 0.0);  // the left edge's midpoint: x = -0.5, y from 0.5 to 1.5
+    for (int frame = 1; frame <= 120; ++frame) {
+      sim.advance(1.0 / 60.0);
+      const double turned = std::min(omega * frame / 60.0, angle);
+      for (const Pin& pin : sim.pins(id)) {
+        const Vec3 p0 = start.row(pin.particle).transpose();
+        const double sense = p0.x() < 0.0 ? 1.0 : -1.0;
+        const Vec3 centre(p0.x(), pivot.y(), pivot.z());
+        const Vec3 expected = centre + Eigen::AngleAxisd(sense * turned, Vec3::UnitX()) * (p0 - centre);
+        ASSERT_NEAR((Vec3(sim.positions(id).row(pin.particle).transpose()) - expected).norm(), 0.0, 1e-9)
+            << method_name(method) << " frame " << frame;
+      }
+    }
+    EXPECT_EQ(sim.health(id).divergence_count, 0) << method_name(method);
+    for (const Pin& pin : sim.pins(id)) EXPECT_EQ(pin.velocity, Vec3::Zero()) << method_name(method);
+  }
+}
+
 TEST(Statics, PinnedParticlesNeverMove) {
   for (Method method : all_methods()) {
     Simulation sim;

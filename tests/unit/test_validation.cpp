@@ -63,6 +63,11 @@ TEST(Validation, BadObstaclesAndSteppingAreRejected) {
   plane.shape = ObstacleShape::plane;
   plane.normal = {0.0, 2.0, 0.0};
   EXPECT_NE(validate(plane).find("unit vector"), std::string::npos);
+  Obstacle spinning;
+  spinning.angular_velocity = {0.0, std::nan(""), 0.0};
+  EXPECT_NE(validate(spinning).find("angular_velocity"), std::string::npos);
+  spinning.angular_velocity = {0.0, 2e4, 0.0};
+  EXPECT_NE(validate(spinning).find("angular_velocity"), std::string::npos);
   Obstacle box;
   box.shape = ObstacleShape::box;
   box.rotation = 2.0 * Mat3::Identity();

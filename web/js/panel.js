@@ -1,5 +1,6 @@
-// The control panel (lil-gui): every parameter of the selected cloth, the wind, the integrator,
-// the clock, scenes, obstacles and pins. Values follow the server's state messages; a change
+// The control panel (lil-gui): every parameter of the selected cloth (its thickness and
+// self-collision too), contact between cloths and its friction, the wind, the integrator, the
+// clock, scenes, obstacles (and their spin) and pins. Values follow the server's state messages; a change
 // made here is sent as a command, and a refusal shows as a message.
 import GUI from 'lil-gui';
 import { command } from './protocol.js';
@@ -24,7 +25,8 @@ export class Panel {
     const p = (this.params = {
       scene: '', cloth: 0, material: 'canvas', pins: 'top_corners',
       structural_k: 1000, structural_c: 0.1, shear_k: 1000, shear_c: 0.1, flex_k: 100, flex_c: 0.01,
-      mass: 0.001, gravity: -9.8, damping: 0,
+      mass: 0.001, gravity: -9.8, damping: 0, thickness_mm: 5, self_collision: true,
+      contact_between: true, contact_static: 0.3, contact_kinetic: 0.25, spin: 0,
       wind: false, wind_model: 'viscous', wind_speed: 3, wind_azimuth: 90, wind_elevation: 0, wind_coefficient: 0.01,
       method: 'rk4', dt: 1 / 600, auto_substeps: true, substeps: 10, tolerance: 1e-6,
       obstacle: -1, mode: 'translate',
@@ -52,7 +54,15 @@ export class Panel {
     cloth.add(p, 'gravity', -30, 30).name('gravity y (m/s²)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), gravity: [0, v, 0] }));
     cloth.add(p, 'damping', 0, 1).name('global damping (N·s/m)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), damping: v }));
     cloth.add(p, 'pins', PIN_PRESETS).name('pins').onChange((preset) => this.send('pin', { cloth: p.cloth, preset }));
+    cloth.add(p, 'thickness_mm', 0.1, 50).name('thickness (mm)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), thickness: v / 1000 }));
+    cloth.add(p, 'self_collision').name('self-collision').onChange((v) => this.send('set_params', { ...this.clothField(), self_collision: v }));
     cloth.add(p, 'reset').name('reset cloth');
+
+    // Contact between cloths, and the friction between layers (of one cloth or of two).
+    const contact = gui.addFolder('Contact');
+    contact.add(p, 'contact_between').name('between cloths').onChange(() => this.sendContact());
+    contact.add(p, 'contact_static', 0, 2).name('static friction μs').onFinishChange(() => this.sendContact());
+    contact.add(p, 'contact_kinetic', 0, 2).name('kinetic friction μk').onFinishChange(() => this.sendContact());
 
     const wind = gui.addFolder('Wind');
     wind.add(p, 'wind').name('wind on').onChange(() => this.sendWind());
@@ -80,6 +90,9 @@ export class Panel {
     obstacles.add(p, 'add_plane').name('add plane');
     this.obstacleController = obstacles.add(p, 'obstacle', { none: -1 }).name('selected').onChange((id) => interaction.select(id >= 0 ? id : null));
     obstacles.add(p, 'mode', ['translate', 'scale', 'rotate']).name('drag mode').onChange((mode) => interaction.setMode(mode));
+    // The selected obstacle's spin about the vertical through its centre, in revolutions per second.
+    obstacles.add(p, 'spin', -5, 5, 0.1).name('spin (rev/s)').onFinishChange((rev) => p.obstacle >= 0
+      && this.send('update_obstacle', { obstacle: p.obstacle, angular_velocity: [0, 2 * Math.PI * rev, 0] }));
     obstacles.add(p, 'remove_obstacle').name('remove selected');
   }
 
@@ -116,6 +129,11 @@ export class Panel {
       ...this.clothField(),
       wind: { model: p.wind ? p.wind_model : 'none', velocity, coefficient: p.wind_coefficient },
     });
+  }
+
+  sendContact() {
+    const p = this.params;
+    this.send('set_cloth_contact', { enabled: p.contact_between, static_friction: p.contact_static, kinetic_friction: p.contact_kinetic });
   }
 
   sendIntegrator() {
@@ -168,8 +186,15 @@ export class Panel {
         p.wind_elevation = Math.round(Math.asin(y / speed) / DEG);
       }
       p.wind_coefficient = c.wind.coefficient;
+      p.thickness_mm = c.thickness * 1000;
+      p.self_collision = c.self_collision;
     }
+    const o = state.obstacles.find((x) => x.id === p.obstacle);
     if (!editing) {
+      p.contact_between = state.cloth_contact.enabled;
+      p.contact_static = state.cloth_contact.static_friction;
+      p.contact_kinetic = state.cloth_contact.kinetic_friction;
+      p.spin = o ? o.angular_velocity[1] / (2 * Math.PI) : 0;
       const s = state.integrator;
       p.method = s.method;
       p.dt = s.dt;

@@ -382,8 +382,10 @@ class Client:
 
         Fields (all optional, PROTOCOL.md's ``cloth`` object): name; width, height (m); nx, ny
         (particles); particles_per_metre; origin (m), u_axis, v_axis; areal_density (kg/m^2);
-        material; pins (none, top_corners, top_edge, nail); structural, shear, flex (``spring``);
-        particle_mass (kg); gravity (m/s^2); damping (N*s/m); wind (``wind``).
+        material; pins (none, top_corners, top_edge, nail); edge_pins (a list of ``edge_pin``:
+        edge, angular_velocity in rad/s, angle in rad: edges held still or turning); structural,
+        shear, flex (``spring``); particle_mass (kg); gravity (m/s^2); damping (N*s/m); wind
+        (``wind``); thickness (m) and self_collision for contact.
         """
         return (await self.command("add_cloth", **cloth))["cloth"]
 
@@ -465,9 +467,9 @@ class Client:
     async def add_obstacle(self, shape: str, **fields: Any) -> int:
         """Adds a sphere, box or plane; returns its id.
 
-        Fields (PROTOCOL.md's ``obstacle`` object): center (m), velocity (m/s), radius (m),
-        half_extents (m), orientation [x, y, z, w], normal, static_friction, kinetic_friction,
-        restitution, relaxation.
+        Fields (PROTOCOL.md's ``obstacle`` object): center (m), velocity (m/s), angular_velocity
+        (rad/s, its spin about its centre), radius (m), half_extents (m), orientation
+        [x, y, z, w], normal, static_friction, kinetic_friction, restitution, relaxation.
         """
         return (await self.command("add_obstacle", shape=shape, **fields))["obstacle"]
 

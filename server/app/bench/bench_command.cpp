@@ -15,7 +15,8 @@ namespace {
 using SuiteFunction = std::function<bench::SuiteResult(const bench::BenchOptions&)>;
 
 const std::map<std::string, SuiteFunction>& suites() {
-  static const std::map<std::string, SuiteFunction> all{{"precision", bench::precision_suite},
+  static const std::map<std::string, SuiteFunction> all{{"contact", bench::contact_suite},
+                                                        {"precision", bench::precision_suite},
                                                         {"skip", bench::skip_suite},
                                                         {"stability", bench::stability_suite},
                                                         {"stream", bench::stream_suite},

@@ -138,6 +138,22 @@ std::vector<Case> cases(int n) {
                  disable_skip(&Skips::obstacle_culling),
                  [](const WorkCounters& w, double) { return static_cast<double>(w.collision_tests); }});
 
+  // Contact between cloth surfaces: a hanging cloth never folds onto itself, and two cloths a
+  // metre apart never meet; the work is every box test of contact's broad and narrow phases.
+  const auto contact_tests = [](const WorkCounters& w, double) {
+    return static_cast<double>(w.contact_node_tests + w.contact_tests);
+  };
+  all.push_back({"hanging cloth, self-collision on", "flat patches", "contact box tests", hanging(n),
+                 disable_skip(&Skips::flat_patches), contact_tests});
+  const auto two_apart = [n](Simulation& sim) {
+    hanging(n / 2)(sim);
+    ClothSpec spec = scenes::hanging_cloth(n / 2);
+    spec.origin.x() += 2.0;  // 1 m of air between the two
+    sim.add_cloth(spec);
+  };
+  all.push_back({"two cloths 1 m apart", "distant cloths", "contact box tests", two_apart,
+                 disable_skip(&Skips::distant_cloths), contact_tests});
+
   const auto particle_updates = [](const WorkCounters& w, double) { return static_cast<double>(w.integrated_particles); };
   all.push_back({"top edge pinned", "pinned particles", "particle updates",
                  hanging(n, [](ClothSpec& spec) { spec.pins = PinPreset::top_edge; }),

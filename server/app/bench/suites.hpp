@@ -27,6 +27,9 @@ SuiteResult throughput_suite(const BenchOptions& options);
 // Time per frame with each skip of unneeded work on and off, the work it avoids, and whether
 // the results stay the same.
 SuiteResult skip_suite(const BenchOptions& options);
+// That no two triangles of cloth surfaces ever intersect (counted exactly, every frame) in the
+// contact scenes and a tunnelling sweep up to 20 m/s, and what contact handling costs.
+SuiteResult contact_suite(const BenchOptions& options);
 // Frames/s and MB/s to 1, 10 and 50 clients, command-to-effect latency, server CPU per client,
 // against a `drape serve` child process over loopback.
 SuiteResult stream_suite(const BenchOptions& options);

@@ -35,6 +35,30 @@ constexpr detail::Named<PinPreset> kPinPresets[] = {
 };
 }  // namespace
 
+constexpr detail::Named<LatticeEdge> kEdges[] = {
+    {LatticeEdge::left, "left"},
+    {LatticeEdge::right, "right"},
+    {LatticeEdge::bottom, "bottom"},
+    {LatticeEdge::top, "top"},
+};
+std::string_view lattice_edge_name(LatticeEdge edge) { return detail::name_of(kEdges, edge); }
+std::optional<LatticeEdge> parse_lattice_edge(std::string_view name) { return detail::value_of(kEdges, name); }
+
+std::vector<int> edge_particles(LatticeEdge edge, int nx, int ny) {
+  const bool column = edge == LatticeEdge::left || edge == LatticeEdge::right;
+  const int count = column ? ny : nx;
+  std::vector<int> out(count);
+  for (int k = 0; k < count; ++k) {
+    switch (edge) {
+      case LatticeEdge::left: out[k] = k * nx; break;
+      case LatticeEdge::right: out[k] = k * nx + nx - 1; break;
+      case LatticeEdge::bottom: out[k] = k; break;
+      case LatticeEdge::top: out[k] = (ny - 1) * nx + k; break;
+    }
+  }
+  return out;
+}
+
 std::string_view pin_preset_name(PinPreset preset) { return detail::name_of(kPinPresets, preset); }
 
 std::optional<PinPreset> parse_pin_preset(std::string_view name) { return detail::value_of(kPinPresets, name); }
@@ -81,6 +105,17 @@ std::string validate(const ClothSpec& unresolved, long max_particles) {
                                  *spec.thickness <= kMostThicknessPerSpacing * smallest_spacing(spec))) {
     out << "thickness must be a finite number in (0, " << kMostThicknessPerSpacing * smallest_spacing(spec)
         << "] m (half the lattice spacing), got " << *spec.thickness;
+  } else if (auto edge = std::find_if(spec.edge_pins.begin(), spec.edge_pins.end(),
+                                      [](const EdgePin& e) {
+                                        return !e.angular_velocity.allFinite() || e.angular_velocity.norm() > 1e4;
+                                      });
+             edge != spec.edge_pins.end()) {
+    out << "edge_pins[" << edge - spec.edge_pins.begin()
+        << "].angular_velocity must be finite with magnitude at most 1e4 rad/s";
+  } else if (auto turn = std::find_if(spec.edge_pins.begin(), spec.edge_pins.end(),
+                                      [](const EdgePin& e) { return !(std::isfinite(e.angle) && e.angle >= 0.0); });
+             turn != spec.edge_pins.end()) {
+    out << "edge_pins[" << turn - spec.edge_pins.begin() << "].angle must be a finite number >= 0 rad";
   } else if (auto material = validate(spec.material); !material.empty()) {
     out << material;
   } else if (auto forces = validate(spec.forces); !forces.empty()) {

@@ -2,59 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <initializer_list>
 
 namespace drape::detail {
-namespace {
-
-bool shares_particle(const int* a, int na, const int* b, int nb) {
-  for (int s = 0; s < na; ++s) {
-    for (int t = 0; t < nb; ++t) {
-      if (a[s] == b[t]) return true;
-    }
-  }
-  return false;
-}
-
-}  // namespace
-
-void LeafFeatures::gather(const PatchTree& tree, int node, const Field3& x0, const Field3& x1, double margin) {
-  points.clear();
-  triangles.clear();
-  edges.clear();
-  const PatchTree::Node& n = tree.node(node);
-  const int nx = tree.nx(), ny = tree.ny();
-  const auto box_of = [&](std::initializer_list<int> ps) {
-    Aabb b;
-    for (int p : ps) {
-      for (int c = 0; c < 3; ++c) {
-        b.lo[c] = std::min(b.lo[c], std::min(x0(p, c), x1(p, c)));
-        b.hi[c] = std::max(b.hi[c], std::max(x0(p, c), x1(p, c)));
-      }
-    }
-    b.lo.array() -= margin;
-    b.hi.array() += margin;
-    return b;
-  };
-  const int i_end = n.ci1 + (n.ci1 == nx - 1 ? 1 : 0);
-  const int j_end = n.cj1 + (n.cj1 == ny - 1 ? 1 : 0);
-  for (int j = n.cj0; j < j_end; ++j) {
-    for (int i = n.ci0; i < i_end; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      points.push_back({{a, -1, -1}, box_of({a})});
-      if (i + 1 < nx) edges.push_back({{a, b, -1}, box_of({a, b})});
-      if (j + 1 < ny) edges.push_back({{a, c, -1}, box_of({a, c})});
-      if (i + 1 < nx && j + 1 < ny) edges.push_back({{a, d, -1}, box_of({a, d})});
-    }
-  }
-  for (int j = n.cj0; j < n.cj1; ++j) {
-    for (int i = n.ci0; i < n.ci1; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      triangles.push_back({{a, b, d}, box_of({a, b, d})});
-      triangles.push_back({{a, d, c}, box_of({a, d, c})});
-    }
-  }
-}
 
 int ContactSolver::member_of(int s) const {
   return static_cast<int>(std::upper_bound(m_offset.begin(), m_offset.end(), s) - m_offset.begin()) - 1;
@@ -71,200 +20,6 @@ int ContactSolver::find(int s) {
     s = m_parent[s];
   }
   return s;
-}
-
-// A leaf's features with their boxes, gathered once per search.
-const LeafFeatures& ContactSolver::features(int member, int node) {
-  CachedFeatures& c = m_features[member][node];  // sized by find_pairs
-  if (c.search != m_search) {
-    const ContactMember& m = m_members[member];
-    c.features.gather(*m.tree, node, *m.x0, *m.x, 0.5 * m.model->thickness);
-    c.search = m_search;
-  }
-  return c.features;
-}
-
-void ContactSolver::find_pairs(const ClothContact& params, const Skips& skips) {
-  m_pairs.clear();
-  ++m_search;
-  if (m_features.size() < static_cast<std::size_t>(m_member_count)) m_features.resize(m_member_count);
-  for (int k = 0; k < m_member_count; ++k) {
-    if (m_features[k].size() < m_members[k].tree->node_count()) m_features[k].resize(m_members[k].tree->node_count());
-  }
-  // A member's tree is refitted if it may meet another member, or itself unless it stays flat.
-  const bool between = params.enabled && m_member_count > 1;
-  for (int k = 0; k < m_member_count; ++k) {
-    ContactMember& m = m_members[k];
-    m.searches_self = m.model->self_collision && !(skips.flat_patches && m.tree->stays_flat(*m.x0, *m.x));
-    if (between || m.searches_self) m.tree->refit(*m.x0, *m.x, 0.5 * m.model->thickness);
-  }
-  for (int k = 0; k < m_member_count; ++k) {
-    if (m_members[k].searches_self) self_pairs(k, 0, skips);
-  }
-  if (!between) return;
-  for (int k = 0; k < m_member_count; ++k) {
-    for (int l = k + 1; l < m_member_count; ++l) {
-      if (!m_members[k].tree->empty() && !m_members[l].tree->empty()) distant_pairs(k, 0, l, 0, skips);
-    }
-  }
-}
-
-// Candidates within one node of a cloth: none if its cone is flat; otherwise those within each
-// child and between each two children (which touch).
-void ContactSolver::self_pairs(int member, int node, const Skips& skips) {
-  const PatchTree& tree = *m_members[member].tree;
-  const PatchTree::Node& n = tree.node(node);
-  if (skips.flat_patches && n.cone.flat()) return;
-  if (n.children == 0) return leaf_pairs(member, node, member, node);
-  for (int c = 0; c < n.children; ++c) self_pairs(member, n.child[c], skips);
-  for (int c = 0; c < n.children; ++c) {
-    for (int d = c + 1; d < n.children; ++d) touching_pairs(member, n.child[c], n.child[d], skips);
-  }
-}
-
-// Candidates between two touching nodes of one cloth: none if their boxes miss or their union is
-// flat; otherwise the larger is split.
-void ContactSolver::touching_pairs(int member, int a, int b, const Skips& skips) {
-  const PatchTree& tree = *m_members[member].tree;
-  const PatchTree::Node& na = tree.node(a);
-  const PatchTree::Node& nb = tree.node(b);
-  if (!na.box.overlaps(nb.box)) return;
-  if (skips.flat_patches && merge(na.cone, nb.cone).flat()) return;
-  if (na.children == 0 && nb.children == 0) return leaf_pairs(member, a, member, b);
-  const auto cells = [](const PatchTree::Node& n) { return (n.ci1 - n.ci0) * (n.cj1 - n.cj0); };
-  const bool split_a = nb.children == 0 || (na.children > 0 && cells(na) >= cells(nb));
-  const PatchTree::Node& split = split_a ? na : nb;
-  const int other = split_a ? b : a;
-  for (int c = 0; c < split.children; ++c) {
-    const int child = split.child[c];
-    if (tree.touch(child, other)) {
-      touching_pairs(member, child, other, skips);
-    } else {
-      distant_pairs(member, child, member, other, skips);
-    }
-  }
-}
-
-// Candidates between nodes that do not touch (of one cloth, or of two): by their boxes. Between
-// two cloths the inner nodes' boxes are tested only with the distant_cloths skip; the leaves'
-// always are.
-void ContactSolver::distant_pairs(int ma, int a, int mb, int b, const Skips& skips) {
-  const PatchTree::Node& na = m_members[ma].tree->node(a);
-  const PatchTree::Node& nb = m_members[mb].tree->node(b);
-  const bool leaves = na.children == 0 && nb.children == 0;
-  if ((leaves || ma == mb || skips.distant_cloths) && !na.box.overlaps(nb.box)) return;
-  if (leaves) return leaf_pairs(ma, a, mb, b);
-  const auto cells = [](const PatchTree::Node& n) { return (n.ci1 - n.ci0) * (n.cj1 - n.cj0); };
-  const bool split_a = nb.children == 0 || (na.children > 0 && cells(na) >= cells(nb));
-  const PatchTree::Node& split = split_a ? na : nb;
-  for (int c = 0; c < split.children; ++c) {
-    if (split_a) {
-      distant_pairs(ma, split.child[c], mb, b, skips);
-    } else {
-      distant_pairs(ma, a, mb, split.child[c], skips);
-    }
-  }
-}
-
-// The feature pairs of two leaves (or of one leaf with itself) whose swept boxes overlap.
-void ContactSolver::leaf_pairs(int ma, int a, int mb, int b) {
-  const bool same_cloth = ma == mb;
-  const bool same_leaf = same_cloth && a == b;
-  const LeafFeatures& fa = features(ma, a);
-  const LeafFeatures& fb = features(mb, b);
-  const auto points_on_triangles = [&](const LeafFeatures& points, int mp, const LeafFeatures& triangles, int mt) {
-    for (const Feature& p : points.points) {
-      for (const Feature& t : triangles.triangles) {
-        ++m_tests;
-        if (!p.box.overlaps(t.box)) continue;
-        if (same_cloth && shares_particle(p.p, 1, t.p, 3)) continue;
-        add_pair(PairKind::point_triangle, mp, p.p, mt, t.p);
-      }
-    }
-  };
-  points_on_triangles(fa, ma, fb, mb);
-  if (!same_leaf) points_on_triangles(fb, mb, fa, ma);
-  for (std::size_t e = 0; e < fa.edges.size(); ++e) {
-    for (std::size_t f = same_leaf ? e + 1 : 0; f < fb.edges.size(); ++f) {
-      ++m_tests;
-      if (!fa.edges[e].box.overlaps(fb.edges[f].box)) continue;
-      if (same_cloth && shares_particle(fa.edges[e].p, 2, fb.edges[f].p, 2)) continue;
-      add_pair(PairKind::edge_edge, ma, fa.edges[e].p, mb, fb.edges[f].p);
-    }
-  }
-}
-
-// The response acts along the face's normal (point-triangle) or the edges' common normal
-// (edge-edge), and only where the point projects into the face, or the edges' lines meet within
-// both edges, to within kInside of their size; elsewhere a neighbouring face or edge holds the
-// contact, and a normal tilted towards a corner or an end would push a sliding layer back.
-// Parallel edges (a common normal within 1e-6 of their lengths' product) get none either.
-Contact contact_frame(PairKind kind, const std::array<Vec3, 4>& at) {
-  Contact c;
-  if (kind == PairKind::point_triangle) {
-    const Vec3 &p = at[0], &a = at[1], &b = at[2], &q = at[3];
-    const Vec3 n = (b - a).cross(q - a);
-    const double n2 = n.squaredNorm();
-    if (!(n2 > 0.0) || !std::isfinite(n2)) return c;
-    // Barycentric coordinates of p's projection onto the plane, from the signed sub-areas.
-    const double u = (b - p).cross(q - p).dot(n) / n2, v = (q - p).cross(a - p).dot(n) / n2, w = 1.0 - u - v;
-    if (std::min({u, v, w}) < -kInside) return c;
-    const double cu = std::max(u, 0.0), cv = std::max(v, 0.0), cw = std::max(w, 0.0), sum = cu + cv + cw;
-    c.w = {1.0, -cu / sum, -cv / sum, -cw / sum};
-    c.normal = n / std::sqrt(n2);
-  } else {
-    const Vec3 e1 = at[1] - at[0], e2 = at[3] - at[2], r = at[0] - at[2];
-    const Vec3 n = e1.cross(e2);
-    const double n2 = n.squaredNorm();
-    if (!(n2 > 1e-12 * e1.squaredNorm() * e2.squaredNorm()) || !std::isfinite(n2)) return c;
-    // The lines' closest points a + s e1 and c + t e2, from (r + s e1 - t e2) . e1 = . e2 = 0.
-    const double aa = e1.squaredNorm(), bb = e1.dot(e2), ee = e2.squaredNorm(), cc = e1.dot(r), ff = e2.dot(r);
-    const double denominator = aa * ee - bb * bb;
-    const double s = (bb * ff - cc * ee) / denominator, t = (aa * ff - bb * cc) / denominator;
-    if (std::min(s, t) < -kInside || std::max(s, t) > 1.0 + kInside) return c;
-    const double cs = std::clamp(s, 0.0, 1.0), ct = std::clamp(t, 0.0, 1.0);
-    c.w = {1.0 - cs, cs, -(1.0 - ct), -ct};
-    c.normal = n / std::sqrt(n2);
-  }
-  Vec3 separation = Vec3::Zero();
-  for (int k = 0; k < 4; ++k) separation += c.w[k] * at[k];
-  c.distance = c.normal.dot(separation);
-  if (c.distance < 0.0) {  // the normal from the second feature towards the first
-    c.normal = -c.normal;
-    c.distance = -c.distance;
-  }
-  return c;
-}
-
-void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb) {
-  Pair pair;
-  pair.kind = kind;
-  if (kind == PairKind::point_triangle) {
-    pair.p[0] = {ma, pa[0]};
-    for (int k = 0; k < 3; ++k) pair.p[k + 1] = {mb, pb[k]};
-  } else {
-    pair.p[0] = {ma, pa[0]};
-    pair.p[1] = {ma, pa[1]};
-    pair.p[2] = {mb, pb[0]};
-    pair.p[3] = {mb, pb[1]};
-  }
-  pair.thickness = 0.5 * (m_members[ma].model->thickness + m_members[mb].model->thickness);
-  // A pair whose features stay farther apart than their thickness over the whole step needs
-  // neither a response nor a certificate: with m the motion bound of certify_apart, the
-  // distance never falls below its value at the step's middle minus m.
-  std::array<Vec3, 4> at, end, middle;
-  Vec3 mean = Vec3::Zero();
-  for (int k = 0; k < 4; ++k) {
-    at[k] = x0(pair.p[k]);
-    end[k] = x(pair.p[k]);
-    middle[k] = 0.5 * (at[k] + end[k]);
-    mean += 0.25 * (end[k] - at[k]);
-  }
-  double m = 0.0;
-  for (int k = 0; k < 4; ++k) m = std::max(m, (end[k] - at[k] - mean).norm());
-  if (closest(kind, middle).distance > pair.thickness + m * (1.0 + 1e-12)) return;
-  pair.contact = contact_frame(kind, at);
-  m_pairs.push_back(pair);
 }
 
 // Stage 1, the speculative contacts (see cloth_contact.hpp). Returns the pairs that acted.
@@ -477,10 +232,11 @@ void ContactSolver::mark_uncertified() {
 }
 
 void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothContact& params, const Skips& skips,
-                            double h, WorkCounters& counters) {
+                            double h, Executor* executor, WorkCounters& counters) {
+  m_executor = executor;
   m_members = members.data();
   m_member_count = static_cast<int>(members.size());
-  m_tests = 0;
+  m_tests = m_node_tests = 0;
   find_pairs(params, skips);
   if (!m_pairs.empty()) {
     // Per-particle data, only for a step that has candidates.
@@ -523,6 +279,7 @@ void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothCont
     if (m_members[k].failed) ++m_members[k].stats->failures;
   }
   counters.contact_tests += m_tests;
+  counters.contact_node_tests += m_node_tests;
 }
 
 }  // namespace drape::detail

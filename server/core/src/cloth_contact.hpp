@@ -54,6 +54,7 @@ constexpr double kRecoverySpeed = 0.1;       // m/s, the most an overlap is undo
 constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction of the thickness
 constexpr int kMostZoneRounds = 64;
 constexpr double kInside = 0.01;  // a response's reach past a face's or an edge's end, of its size
+constexpr int kLeafPairsPerTask = 16;  // the narrow phase's chunk of leaf pairs (fixed: results never depend on it)
 
 // Where and along what a pair's response acts (see contact_frame): the separation
 //   s = sum_k w_k x_k  (as in Closest),  distance = n . s >= 0 at x0,
@@ -92,12 +93,19 @@ struct LeafFeatures {
   void gather(const PatchTree& tree, int node, const Field3& x0, const Field3& x1, double margin);
 };
 
+// Two leaves whose boxes overlap (or one leaf with itself): members ma and mb, nodes a and b.
+struct LeafPair {
+  int ma, a, mb, b;
+};
+
 class ContactSolver {
  public:
   // Resolves the contacts of the members over a step of h seconds: each member's self-contact
   // (if its model has self_collision) and, with params.enabled, contact between members.
+  // The narrow phase runs on executor's threads (if not null) in fixed chunks of leaf pairs,
+  // merged in their order: the same pairs in the same order on any number of threads.
   void resolve(std::vector<ContactMember>& members, const ClothContact& params, const Skips& skips, double h,
-               WorkCounters& counters);
+               Executor* executor, WorkCounters& counters);
 
  private:
   struct Ref {
@@ -123,9 +131,10 @@ class ContactSolver {
   void self_pairs(int member, int node, const Skips& skips);
   void touching_pairs(int member, int a, int b, const Skips& skips);
   void distant_pairs(int ma, int a, int mb, int b, const Skips& skips);
-  void leaf_pairs(int ma, int a, int mb, int b);
-  const LeafFeatures& features(int member, int node);
-  void add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb);
+  void narrow_phase();
+  // The candidates of one leaf pair, appended to out; returns the feature box tests made.
+  std::uint64_t leaf_pair_candidates(const LeafPair& leaves, std::vector<Pair>& out) const;
+  void add_pair(PairKind kind, int ma, const int* pa, int mb, const int* pb, std::vector<Pair>& out) const;
   std::uint64_t respond(double h, const ClothContact& params);
   int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
   void mark_uncertified();
@@ -162,7 +171,16 @@ class ContactSolver {
   };
   std::vector<std::vector<CachedFeatures>> m_features;
   long m_search = 0;
-  std::uint64_t m_tests = 0;    // feature box tests
+  Executor* m_executor = nullptr;
+  std::vector<LeafPair> m_leaf_pairs;  // this search's, in the traversal's order
+  std::vector<LeafPair> m_to_gather;   // (member, node) of the leaves whose features it needs
+  struct Chunk {                       // one narrow-phase task's output
+    std::vector<Pair> pairs;
+    std::uint64_t tests = 0;
+  };
+  std::vector<Chunk> m_chunks;
+  std::uint64_t m_tests = 0;       // feature box tests
+  std::uint64_t m_node_tests = 0;  // tree node box tests
   double m_largest_move = 0.0;  // m, the farthest the response moved a particle
 };
 

@@ -2,7 +2,8 @@
 // Contact response of one particle against one obstacle, applied after a step.
 //
 // With x the particle's position after the step, v its velocity, x_prev its position before the
-// step, h the step, and the obstacle moving with velocity u:
+// step, h the step, and the obstacle's surface moving with velocity u at the contact point (its
+// linear velocity plus omega x (surface - center) when it spins: friction drags the cloth along):
 //  1. projection: x moves to the nearest surface point; d is the penetration depth.
 //  2. normal: with the relative velocity w = v - u split into w_n = (w . n) n and w_t, an
 //     approaching particle (w . n < 0) gets dv_n = -(1 + e) (w . n) >= 0, so w . n becomes
@@ -49,23 +50,24 @@ inline Vec3 nearest_surface_point(const Obstacle& o, const Vec3& q) {
 inline void resolve_contact(const Obstacle& o, const Penetration& hit, const Vec3& x_prev, double h, Vec3& x, Vec3& v) {
   const ContactParams& c = o.contact;
   const Vec3& n = hit.normal;
-  const Vec3 w = v - o.velocity;
+  const Vec3 u = surface_velocity(o, hit.surface);
+  const Vec3 w = v - u;
   const double wn = w.dot(n);
   const Vec3 wt = w - wn * n;
   const double dvn = wn < 0.0 ? -(1.0 + c.restitution) * wn : 0.0;
-  const double relax = c.relaxation * std::min(hit.depth / h, o.velocity.norm() + kMaxRelaxationSpeed);
+  const double relax = c.relaxation * std::min(hit.depth / h, u.norm() + kMaxRelaxationSpeed);
   const double wn_after = wn + dvn + relax;
   const double slip = wt.norm();
   Vec3 wt_after = Vec3::Zero();
   x = hit.surface;
   if (slip <= c.static_friction * dvn) {
-    x = nearest_surface_point(o, x_prev + o.velocity * h);
+    x = nearest_surface_point(o, x_prev + u * h);
   } else {
     const double kept = std::max(0.0, 1.0 - c.kinetic_friction * dvn / slip);
     wt_after = kept * wt;
     x += 0.5 * h * (wt_after - wt);
   }
-  v = o.velocity + wn_after * n + wt_after;
+  v = u + wn_after * n + wt_after;
 }
 
 }  // namespace drape::detail

@@ -22,14 +22,15 @@ FrameReport Simulation::World::advance(double duration) {
     }
   }
   std::sort(report.diverged.begin(), report.diverged.end());
-  for (auto& [id, o] : obstacles) o.center += duration * o.velocity;
+  for (auto& [id, o] : obstacles) o = moved(o, duration);
   time += duration;
   return report;
 }
 
 // The cloths to step this frame, in groups that step together: with contact between cloths, the
 // cloths whose bounds, grown by a reach of 2 (|v|max T + |g| T^2) plus their thickness (|v|max
-// the fastest particle's speed now, pins' included), overlap
+// the fastest particle's speed now, pins' included), overlap (all of them without the
+// distant_cloths skip)
 // (and a sleeping cloth that an awake one may reach wakes up to join it); otherwise each awake
 // cloth alone. Groups and their members are in the order of the cloths' ids.
 std::vector<std::vector<ClothEntry*>> Simulation::World::contact_groups(double duration) {
@@ -63,7 +64,7 @@ std::vector<std::vector<ClothEntry*>> Simulation::World::contact_groups(double d
     for (int a = 0; a < n; ++a) {
       for (int b = a + 1; b < n; ++b) {
         if (!(awake[a] || awake[b]) || candidates[a]->tree.empty() || candidates[b]->tree.empty()) continue;
-        if (!reach[a].overlaps(reach[b])) continue;
+        if (skips.distant_cloths && !reach[a].overlaps(reach[b])) continue;
         const int ra = find(a), rb = find(b);
         if (ra != rb) root[std::max(ra, rb)] = std::min(ra, rb);
       }
@@ -130,7 +131,7 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
     for (std::size_t k = 0; k < group.size(); ++k) {
       if (!alive[k]) continue;
       ClothEntry& e = *group[k];
-      steer_grabs(e, h);
+      steer_pins(e, h);
       detail::step_fixed(stepping.method, context(e), e.ws, e.data.x, e.data.v, h);
       move_pins(e.data, h);
       ++frames[k].steps;
@@ -173,7 +174,7 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
       accepted[k] = 0;
       if (!alive[k]) continue;
       ClothEntry& e = *group[k];
-      steer_grabs(e, step);
+      steer_pins(e, step);
       switch (detail::step_dopri5(context(e), e.ws, e.data.x, e.data.v, step, stepping.tolerance, h_next[k])) {
         case detail::TrialStep::accepted:
           accepted[k] = 1;
@@ -242,7 +243,10 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
     for (ClothEntry* e : group) e->tree.forget_end_cones();  // not refitted at this step's end
     return;
   }
-  contact_solver.resolve(members, cloth_contact, skips, h, counters);
+  int particles = 0;
+  for (const detail::ContactMember& member : members) particles += member.model->particle_count();
+  contact_solver.resolve(members, cloth_contact, skips, h, particles >= min_parallel_particles ? executor : nullptr,
+                         counters);
   std::size_t m = 0;
   for (std::size_t k = 0; k < group.size(); ++k) {
     ClothEntry& e = *group[k];
@@ -269,15 +273,27 @@ detail::StepContext Simulation::World::context(ClothEntry& e) {
 }
 
 // Grabbed pins chase their targets: velocity = (target - position) / max(time constant, h),
-// at most kMaxGrabSpeed. The particle's velocity follows; the cached accelerations, which saw
-// the old one in its neighbours' damping, are dropped.
-void Simulation::World::steer_grabs(ClothEntry& e, double h) {
+// at most kMaxGrabSpeed; turning pins take the chord of their circle over the step. The
+// particle's velocity follows; the cached accelerations, which saw the old one in its
+// neighbours' damping, are dropped.
+void Simulation::World::steer_pins(ClothEntry& e, double h) {
   ClothData& d = e.data;
   for (Pin& pin : d.pins) {
-    if (!pin.grabbed) continue;
-    Vec3 velocity = (pin.target - pin.position) / std::max(kGrabTimeConstant, h);
-    const double speed = velocity.norm();
-    if (speed > kMaxGrabSpeed) velocity *= kMaxGrabSpeed / speed;
+    Vec3 velocity;
+    if (pin.grabbed) {
+      velocity = (pin.target - pin.position) / std::max(kGrabTimeConstant, h);
+      const double speed = velocity.norm();
+      if (speed > kMaxGrabSpeed) velocity *= kMaxGrabSpeed / speed;
+    } else if (pin.angular_velocity != Vec3::Zero() && pin.turn_left > 0.0) {
+      const double angle = std::min(pin.angular_velocity.norm() * h, pin.turn_left);  // rad
+      const Mat3 turn = Eigen::AngleAxisd(angle, pin.angular_velocity.normalized()).toRotationMatrix();
+      velocity = (pin.pivot + turn * (pin.position - pin.pivot) - pin.position) / h;
+    } else if (pin.angular_velocity != Vec3::Zero()) {  // its turn is done: a still pin from now on
+      pin.angular_velocity = Vec3::Zero();
+      velocity = Vec3::Zero();
+    } else {
+      continue;
+    }
     if (velocity != pin.velocity) e.ws.invalidate();
     pin.velocity = velocity;
     d.v.row(pin.particle) = velocity.transpose().array();
@@ -285,7 +301,10 @@ void Simulation::World::steer_grabs(ClothEntry& e, double h) {
 }
 
 void Simulation::World::move_pins(ClothData& d, double h) {
-  for (Pin& pin : d.pins) pin.position += h * pin.velocity;
+  for (Pin& pin : d.pins) {
+    pin.position += h * pin.velocity;
+    if (pin.angular_velocity != Vec3::Zero()) pin.turn_left -= std::min(pin.angular_velocity.norm() * h, pin.turn_left);
+  }
 }
 
 // The state at the end of a healthy frame, kept for restore_last_good; copied band by band.

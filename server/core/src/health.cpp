@@ -48,10 +48,9 @@ void Simulation::World::resolve_obstacles(ClothEntry& e, double h, double t_end)
       box.hi = box.hi.cwiseMax(b.box.hi);
     }
     for (const auto& [id, o] : obstacles) {
-      Obstacle moved = o;
-      moved.center += t_end * o.velocity;
-      const bool cull = skips.obstacle_culling && !may_touch(moved, box);
-      placed.push_back(moved);
+      const Obstacle now = moved(o, t_end);
+      const bool cull = skips.obstacle_culling && !may_touch(now, box);
+      placed.push_back(now);
       culled.push_back(cull);
       any_touch = any_touch || !cull;
       if (cull) ++counters.obstacles_culled;
@@ -171,7 +170,7 @@ bool Simulation::World::conserves_energy(const ClothData& d) const {
     if (f.damping > 0.0) return false;
   }
   for (const Pin& p : d.pins) {
-    if (p.grabbed || p.velocity != Vec3::Zero()) return false;
+    if (p.grabbed || p.velocity != Vec3::Zero() || p.angular_velocity != Vec3::Zero()) return false;
   }
   return obstacles.empty();
 }

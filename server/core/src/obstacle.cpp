@@ -20,6 +20,18 @@ std::string_view obstacle_shape_name(ObstacleShape shape) { return detail::name_
 
 std::optional<ObstacleShape> parse_obstacle_shape(std::string_view name) { return detail::value_of(kShapes, name); }
 
+Obstacle moved(const Obstacle& o, double t) {
+  Obstacle out = o;
+  out.center += t * o.velocity;
+  const double angle = o.angular_velocity.norm() * t;  // rad
+  if (angle != 0.0 && o.shape != ObstacleShape::sphere) {
+    const Mat3 turn = Eigen::AngleAxisd(angle, o.angular_velocity.normalized()).toRotationMatrix();
+    out.rotation = turn * o.rotation;
+    out.normal = (turn * o.normal).normalized();
+  }
+  return out;
+}
+
 std::string validate(const Obstacle& o) {
   std::ostringstream out;
   const ContactParams& c = o.contact;
@@ -28,6 +40,8 @@ std::string validate(const Obstacle& o) {
     out << "center must be finite and within 1e6 m";
   } else if (!o.velocity.allFinite() || o.velocity.norm() > 1e4) {
     out << "velocity must be finite with magnitude at most 1e4 m/s";
+  } else if (!o.angular_velocity.allFinite() || o.angular_velocity.norm() > 1e4) {
+    out << "angular_velocity must be finite with magnitude at most 1e4 rad/s";
   } else if (o.shape == ObstacleShape::sphere && !(in(o.radius, 0.0, 1e6) && o.radius > 0.0)) {
     out << "radius must be a finite number in (0, 1e6] m, got " << o.radius;
   } else if (o.shape == ObstacleShape::box && !(o.half_extents.allFinite() && (o.half_extents.array() > 0.0).all() &&

@@ -100,10 +100,13 @@ void PatchTree::refit_box(Node& leaf, const Field3& x0, const Field3& x1, double
   leaf.box.hi = hi.array() + margin;
 }
 
-// Each cell's normal n = (x_d - x_a) x (x_c - x_b) from its diagonals (a = (i, j), b = (i+1, j),
-// c = (i, j+1), d = (i+1, j+1)), summed into the axis; the half-angle's cosine is the smallest
-// (n . axis) / |n| over the cells. A cell facing away from the axis (or degenerate) leaves the
-// normals unbounded.
+// The normals of a cell's two triangles (a = (i, j), b = (i+1, j), c = (i, j+1), d = (i+1, j+1)):
+// n1 = (x_b - x_a) x (x_d - x_a) of (a, b, d) and n2 = (x_d - x_a) x (x_c - x_a) of (a, d, c). Both
+// are bounded, not the cell's mean: a cell folded along its diagonal ad keeps a mean normal
+// (x_d - x_a) x (x_c - x_b) within any cone while its triangles close onto each other.
+// Each triangle's normal is summed into the axis; the half-angle's cosine is the smallest
+// (n . axis) / |n| over the triangles. A triangle facing away from the axis (or degenerate)
+// leaves the normals unbounded.
 NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
   const double* px = x.col(0).data();
   const double* py = x.col(1).data();
@@ -113,9 +116,12 @@ NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
   for (int j = leaf.cj0; j < leaf.cj1; ++j) {
     for (int i = leaf.ci0; i < leaf.ci1; ++i) {
       const int a = j * m_nx + i, b = a + 1, c = a + m_nx, d = c + 1;
-      const Vec3 diagonal(px[d] - px[a], py[d] - py[a], pz[d] - pz[a]);
-      const Vec3 other(px[c] - px[b], py[c] - py[b], pz[c] - pz[b]);
-      m_normals.push_back(diagonal.cross(other));
+      const Vec3 ab(px[b] - px[a], py[b] - py[a], pz[b] - pz[a]);
+      const Vec3 ad(px[d] - px[a], py[d] - py[a], pz[d] - pz[a]);
+      const Vec3 ac(px[c] - px[a], py[c] - py[a], pz[c] - pz[a]);
+      m_normals.push_back(ab.cross(ad));
+      sum += m_normals.back();
+      m_normals.push_back(ad.cross(ac));
       sum += m_normals.back();
     }
   }
@@ -131,7 +137,7 @@ NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
   return {axis, std::sqrt(min_cos2), std::sqrt(1.0 - min_cos2)};
 }
 
-// Whether every cell's normal n (as in cone_of) makes an angle below acos(kFlatCos) with the
+// Whether every triangle's normal n (as in cone_of) makes an angle below acos(kFlatCos) with the
 // unit axis, n . axis > kFlatCos |n|, tested as n . axis > 0 and (n . axis)^2 > kFlatCos^2 |n|^2
 // without a root or a division, row by row so that the loop vectorises.
 bool PatchTree::within(const Field3& x, const Vec3& axis) const {
@@ -149,18 +155,22 @@ bool PatchTree::within(const Field3& x, const Vec3& axis) const {
     const double* y1 = y0 + m_nx;
     const double* z1 = z0 + m_nx;
     for (int i = 0; i + 1 < m_nx; ++i) {
+      const double bx = x0[i + 1] - x0[i], by = y0[i + 1] - y0[i], bz = z0[i + 1] - z0[i];  // b - a
       const double dx = x1[i + 1] - x0[i], dy = y1[i + 1] - y0[i], dz = z1[i + 1] - z0[i];  // d - a
-      const double ox = x1[i] - x0[i + 1], oy = y1[i] - y0[i + 1], oz = z1[i] - z0[i + 1];  // c - b
-      const double nx = dy * oz - dz * oy, ny = dz * ox - dx * oz, nz = dx * oy - dy * ox;
-      const double along = nx * ax + ny * ay + nz * az;
-      const double n2 = nx * nx + ny * ny + nz * nz;
-      outside += (along > 0.0 && along * along > c2 * n2) ? 0 : 1;
+      const double cx = x1[i] - x0[i], cy = y1[i] - y0[i], cz = z1[i] - z0[i];              // c - a
+      // (b - a) x (d - a) and (d - a) x (c - a)
+      const double n1x = by * dz - bz * dy, n1y = bz * dx - bx * dz, n1z = bx * dy - by * dx;
+      const double n2x = dy * cz - dz * cy, n2y = dz * cx - dx * cz, n2z = dx * cy - dy * cx;
+      const double along1 = n1x * ax + n1y * ay + n1z * az, along2 = n2x * ax + n2y * ay + n2z * az;
+      const double l1 = n1x * n1x + n1y * n1y + n1z * n1z, l2 = n2x * n2x + n2y * n2y + n2z * n2z;
+      outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2) ? 0 : 1;
     }
   }
   return outside == 0;
 }
 
-// The direction of the sum of the cells' normals (zero if it has none).
+// The direction of the sum of the cells' normals (zero if it has none): an axis to try, which
+// within() then tests triangle by triangle.
 Vec3 PatchTree::mean_normal(const Field3& x) const {
   Vec3 sum = Vec3::Zero();
   for (int j = 0; j + 1 < m_ny; ++j) {

@@ -7,7 +7,7 @@
 // that every node is a rectangle of cells and any two children of a node touch (share an edge or
 // a corner). Each node keeps
 //  - the box swept by its particles over the step (from x0 to x1), grown by a margin, and
-//  - a normal cone: an axis and a half-angle that bound the normals of its cells.
+//  - a normal cone: an axis and a half-angle that bound the normals of its cells' triangles.
 // A connected surface whose normals all lie within a cone of half-angle below 90 degrees cannot
 // fold onto itself (Volino and Magnenat-Thalmann 1994: it projects one to one onto the plane
 // normal to the axis, as long as its boundary does, which a lattice patch's does unless it is
@@ -44,7 +44,7 @@ class PatchTree {
     int child[4] = {-1, -1, -1, -1};
     int children = 0;
     Aabb box;
-    NormalCone cone;  // of the cells at both ends of the step
+    NormalCone cone;  // of its triangles at both ends of the step
   };
 
   // For a lattice of nx x ny particles (no tree for a chain, which has no surface).
@@ -54,7 +54,7 @@ class PatchTree {
   // cones of the cells in both. The cones of x0 are those of the last refit's x1 when that was
   // the same state (keep_end_cones), computed afresh otherwise.
   void refit(const Field3& x0, const Field3& x1, double margin);
-  // True if every cell's normal, in x0 and in x1, lies within kFlatCos of one axis: then the
+  // True if every triangle's normal, in x0 and in x1, lies within kFlatCos of one axis: then the
   // whole cloth is one flat node, and nothing else need be refitted for its self-contact. One
   // vectorised pass over the cells of x1 per step, the verdict on x0 being the last step's on
   // its x1 when that is the same state (keep_end_cones).

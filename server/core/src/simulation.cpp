@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "world.hpp"
@@ -13,6 +14,20 @@ namespace {
 // The most of the springs' alignment (see Alignment) ever left to the auto step's safety factor.
 constexpr double kMostAlignmentTolerance = 1.25;
 
+
+std::vector<Pin>::iterator find_pin(std::vector<Pin>& pins, int particle) {
+  return std::lower_bound(pins.begin(), pins.end(), particle, [](const Pin& pin, int p) { return pin.particle < p; });
+}
+
+// Pins (or re-pins) one particle on its prescribed motion; the caller rebuilds.
+void set_pin(ClothData& d, const Pin& pin) {
+  assert(pin.particle >= 0 && pin.particle < d.model.particle_count());
+  auto it = find_pin(d.pins, pin.particle);
+  if (it == d.pins.end() || it->particle != pin.particle) it = d.pins.insert(it, Pin{pin.particle});
+  *it = pin;
+  d.x.row(pin.particle) = pin.position.transpose().array();
+  d.v.row(pin.particle) = pin.velocity.transpose().array();
+}
 }  // namespace
 
 int Simulation::World::bands_for(const ClothModel& m) const {
@@ -109,6 +124,19 @@ void Simulation::reset_cloth(ClothId id, const ClothSpec& unresolved) {
   d.health = ClothHealth{};  // a rebuilt cloth starts healthy
   d.pins.clear();
   for (int p : pin_preset_particles(spec.pins, spec.nx, spec.ny)) d.pins.push_back({p, d.x.row(p).transpose()});
+  for (const EdgePin& edge : spec.edge_pins) {
+    const std::vector<int> particles = edge_particles(edge.edge, spec.nx, spec.ny);
+    Vec3 pivot = Vec3::Zero();
+    for (int p : particles) pivot += d.x.row(p).transpose().matrix();
+    pivot /= static_cast<double>(particles.size());
+    for (int p : particles) {
+      Pin pin{p, d.x.row(p).transpose()};
+      pin.pivot = pivot;
+      pin.angular_velocity = edge.angular_velocity;
+      pin.turn_left = edge.angle > 0.0 ? edge.angle : std::numeric_limits<double>::infinity();
+      set_pin(d, pin);
+    }
+  }
   d.good_x = d.x;
   d.good_v = d.v;
   d.good_pins = d.pins;
@@ -175,25 +203,10 @@ void Simulation::set_surface(ClothId id, std::optional<double> thickness, bool s
   World::wake(e);
 }
 
-namespace {
-std::vector<Pin>::iterator find_pin(std::vector<Pin>& pins, int particle) {
-  return std::lower_bound(pins.begin(), pins.end(), particle, [](const Pin& pin, int p) { return pin.particle < p; });
-}
-
-// Pins (or re-pins) one particle on its prescribed motion; the caller rebuilds.
-void set_pin(ClothData& d, int particle, const Vec3& position, const Vec3& velocity) {
-  assert(particle >= 0 && particle < d.model.particle_count());
-  auto it = find_pin(d.pins, particle);
-  if (it == d.pins.end() || it->particle != particle) it = d.pins.insert(it, Pin{particle});
-  *it = Pin{particle, position, velocity};
-  d.x.row(particle) = position.transpose().array();
-  d.v.row(particle) = velocity.transpose().array();
-}
-}  // namespace
 
 void Simulation::pin(ClothId id, int particle, const Vec3& position, const Vec3& velocity) {
   ClothEntry& e = m_world->cloth(id);
-  set_pin(e.data, particle, position, velocity);
+  set_pin(e.data, Pin{particle, position, velocity});
   m_world->rebuild(e);
 }
 
@@ -201,7 +214,7 @@ void Simulation::pin_at_rest(ClothId id, int particle) { pin_at_rest(id, std::ve
 
 void Simulation::pin_at_rest(ClothId id, const std::vector<int>& particles) {
   ClothEntry& e = m_world->cloth(id);
-  for (int p : particles) set_pin(e.data, p, e.data.x.row(p).transpose(), Vec3::Zero());
+  for (int p : particles) set_pin(e.data, Pin{p, e.data.x.row(p).transpose()});
   m_world->rebuild(e);
 }
 

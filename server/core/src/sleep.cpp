@@ -16,7 +16,7 @@ void Simulation::World::wake_all() {
 
 bool Simulation::World::moving_obstacle_near(const Aabb& box, double duration) const {
   for (const auto& [id, o] : obstacles) {
-    if (o.velocity == Vec3::Zero()) continue;
+    if (o.velocity == Vec3::Zero() && o.angular_velocity == Vec3::Zero()) continue;  // a spinning surface moves too
     Aabb grown = box;  // conservative: the cloth's box grown by the distance o moves this frame
     grown.lo.array() -= o.velocity.norm() * duration;
     grown.hi.array() += o.velocity.norm() * duration;
@@ -28,7 +28,8 @@ bool Simulation::World::moving_obstacle_near(const Aabb& box, double duration) c
 void Simulation::World::update_sleep(ClothEntry& e, double duration) {
   ClothData& d = e.data;
   bool calm = sleep.enabled && d.max_speed < sleep.speed;
-  for (const Pin& p : d.pins) calm = calm && !p.grabbed && p.velocity == Vec3::Zero();
+  for (const Pin& p : d.pins)
+    calm = calm && !p.grabbed && p.velocity == Vec3::Zero() && p.angular_velocity == Vec3::Zero();
   if (calm && !obstacles.empty()) calm = !moving_obstacle_near(detail::bounds(d.x), duration);
   d.calm_time = calm ? d.calm_time + duration : 0.0;
   if (d.calm_time >= sleep.duration) {

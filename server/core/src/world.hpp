@@ -127,7 +127,7 @@ struct Simulation::World {
   // speed check; members found diverged leave `alive`.
   void finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h, double t_end);
   detail::StepContext context(ClothEntry& e);
-  static void steer_grabs(ClothEntry& e, double h);
+  static void steer_pins(ClothEntry& e, double h);
   static void move_pins(ClothData& d, double h);
   void keep_as_good(ClothEntry& e);
 

@@ -23,6 +23,23 @@ enum class PinPreset {
 std::string_view pin_preset_name(PinPreset preset);
 std::optional<PinPreset> parse_pin_preset(std::string_view name);
 
+// The lattice's edges: left is column i = 0, right i = nx - 1, bottom row j = 0, top j = ny - 1.
+enum class LatticeEdge { left, right, bottom, top };
+std::string_view lattice_edge_name(LatticeEdge edge);
+std::optional<LatticeEdge> parse_lattice_edge(std::string_view name);
+std::vector<int> edge_particles(LatticeEdge edge, int nx, int ny);
+
+// An edge held by pins that turn together at angular_velocity omega (rad/s) about the axis along
+// omega through the edge's midpoint (the mean of its particles where the cloth is built): each
+// particle p circles that axis as pivot + R(omega t) (p - pivot), until it has turned by `angle`
+// (then it holds still; 0: it turns on). A zero omega holds the edge still. Two opposite edges
+// turned in opposite senses wring the cloth.
+struct EdgePin {
+  LatticeEdge edge = LatticeEdge::left;
+  Vec3 angular_velocity = Vec3::Zero();  // rad/s
+  double angle = 0.0;                    // rad, >= 0; 0: no end
+};
+
 // Everything needed to build a cloth. Particle (i, j), 0 <= i < nx, 0 <= j < ny, starts at
 //   origin + (i / (nx-1)) * width * u_axis + (j / (ny-1)) * height * v_axis.
 // The default is a 1 m x 1 m vertical cloth facing +z, its top edge at y = 1 m.
@@ -41,6 +58,7 @@ struct ClothSpec {
   Material material{{1000.0, 0.1}, {1000.0, 0.1}, {1000.0, 0.1}};
   ExternalForces forces{};
   PinPreset pins = PinPreset::none;
+  std::vector<EdgePin> edge_pins;  // pinned after the preset's pins (a particle in both: the edge's)
   // Contact between the cloth's surface and itself or other cloths keeps features this far apart
   // (m); unset, kThicknessPerSpacing times the smaller lattice spacing.
   std::optional<double> thickness;

@@ -21,11 +21,14 @@ struct ContactParams {
   double relaxation = 0.0;        // c in [0, 1]: extra outward velocity c * d / dt for depth d
 };
 
-// A rigid obstacle moving with constant linear velocity. Only the fields of its shape are used.
+// A rigid obstacle moving with constant linear velocity and spinning about its centre with
+// constant angular velocity. Only the fields of its shape are used.
 struct Obstacle {
   ObstacleShape shape = ObstacleShape::sphere;
-  Vec3 center = Vec3::Zero();           // m; for a plane, a point on the plane
-  Vec3 velocity = Vec3::Zero();         // m/s, the obstacle moves as center + velocity * t
+  Vec3 center = Vec3::Zero();            // m; for a plane, a point on the plane
+  Vec3 velocity = Vec3::Zero();          // m/s, the obstacle moves as center + velocity * t
+  Vec3 angular_velocity = Vec3::Zero();  // rad/s, omega: it turns about its centre by |omega| t
+                                         // around omega, its surface moving at velocity + omega x (p - center)
   double radius = 0.25;                 // m, sphere
   Vec3 half_extents{0.25, 0.25, 0.25};  // m, box half sizes along its local axes
   Mat3 rotation = Mat3::Identity();     // box: columns are its local axes in world space
@@ -35,6 +38,14 @@ struct Obstacle {
 
 // Empty if valid, otherwise a readable reason.
 std::string validate(const Obstacle& obstacle);
+
+// The velocity of the obstacle's surface at point p (m), m/s.
+inline Vec3 surface_velocity(const Obstacle& o, const Vec3& p) {
+  return o.velocity + o.angular_velocity.cross(p - o.center);
+}
+// The obstacle t seconds later: moved by velocity t, and a box's axes or a plane's normal turned
+// by angular_velocity t (a sphere's shape does not change as it spins).
+Obstacle moved(const Obstacle& o, double t);
 
 // Axis-aligned bounds; a plane has none (it is treated as overlapping every cloth).
 struct Aabb {

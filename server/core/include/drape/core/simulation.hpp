@@ -28,12 +28,19 @@ using ObstacleId = int;
 // sees it at position + velocity * tau with velocity `velocity`; it is never integrated.
 // A grab is a pin that chases `target`: at each step of size h its velocity is reset to
 // (target - position) / max(kGrabTimeConstant, h), at most kMaxGrabSpeed.
+// A turning pin (angular_velocity omega != 0) circles the axis along omega through `pivot`: at
+// each step of size h its velocity is reset to the chord (pivot + R(a) (position - pivot) -
+// position) / h of a turn by a = min(|omega| h, turn_left) about omega, so that it ends every
+// step on its circle; once turn_left is used up it holds still.
 struct Pin {
   int particle = 0;
   Vec3 position = Vec3::Zero();  // m
   Vec3 velocity = Vec3::Zero();  // m/s
   bool grabbed = false;
-  Vec3 target = Vec3::Zero();  // m, for a grab
+  Vec3 target = Vec3::Zero();            // m, for a grab
+  Vec3 pivot = Vec3::Zero();             // m, for a turning pin
+  Vec3 angular_velocity = Vec3::Zero();  // rad/s, for a turning pin
+  double turn_left = 0.0;                // rad, of a turning pin's turn (+infinity: no end)
 };
 constexpr double kGrabTimeConstant = 0.05;  // s
 constexpr double kMaxGrabSpeed = 100.0;     // m/s
@@ -74,7 +81,8 @@ struct Skips {
   bool pinned_particles = true;  // the integrator does not update pinned particles
   bool flat_patches = true;      // lattice patches whose normals stay within a cone below 90 degrees
                                  // are not searched for self-contact (they cannot fold onto themselves)
-  bool distant_cloths = true;    // patches of two cloths whose bounds miss are not searched further
+  bool distant_cloths = true;    // cloths that cannot meet in a frame step apart, and patches of two
+                                 // cloths whose bounds miss are not searched further
 };
 
 // Contact between cloth surfaces (see the README's contact model): each cloth's self-contact
@@ -110,7 +118,8 @@ struct WorkCounters {
   std::uint64_t obstacles_culled = 0;      // obstacle-cloth pairs skipped by bounding boxes
   std::uint64_t sleeping_skips = 0;        // cloth-frames not stepped because asleep
   std::uint64_t rejected_steps = 0;        // dopri5 steps rejected by the error control
-  std::uint64_t contact_tests = 0;         // feature-pair box tests of the cloth contact broad phase
+  std::uint64_t contact_node_tests = 0;    // box tests between patch-tree nodes (cloth contact's broad phase)
+  std::uint64_t contact_tests = 0;         // feature box tests of cloth contact's narrow phase
   std::uint64_t contact_candidates = 0;    // feature pairs found near each other
   std::uint64_t contacts = 0;              // pairs the response acted on
   std::uint64_t contact_fallbacks = 0;     // particles moved in impact zones
