@@ -35,8 +35,10 @@
 //     pins of different displacements cannot both be kept, which is reported as a failure).
 //     The broad phase and the certificate run again until every pair is certified; a zone can
 //     only grow, so this ends.
-// Everything runs in a fixed order on the calling thread, so the results do not depend on the
-// number of threads.
+// The candidates are found in parallel (contact_pairs.cpp: fixed chunks of leaf pairs, their lists
+// joined in the chunks' order, so the same pairs come in the same order on any number of
+// threads); the response, the certificate and the zones run in a fixed order on the calling
+// thread. The results do not depend on the number of threads.
 
 #include <cstdint>
 #include <vector>
