@@ -8,12 +8,13 @@
 #     -march=native; -O1 compiles a fifth faster than -O2 and runs these tests as fast): the
 #     core, protocol and server tests, the golden-hash determinism tests among them (so two
 #     builds with different optimisation and instruction sets must give the same bits), and
-#     the Python client's tests against the sanitized server (the end-to-end rate test, the drape
-#     bench checks, the replay, the examples and the heaviest contact scenes run in the Release
-#     build only: sanitizers slow them by design).
-# Tests run two at a time (ctest -j2), except the one that asserts a rate against the wall clock
-# (20 clients keep 60 frames/s while one stalls), which runs alone after the others: a test
-# beside it on a 2-core machine would take the CPU its rate needs.
+#     the server's and its process's tests (the end-to-end rate test, the Python tests, the drape
+#     bench checks and the heaviest contact scenes run in the Release build only: sanitizers
+#     slow them by design).
+# Tests run two at a time (ctest -j2), except the two that count a server's frames against the
+# wall clock (20 clients keep 60 frames/s while one stalls; a subscriber at 10 frames/s sees
+# every sixth of 60), which run alone after the others: a test beside them on a 2-core machine
+# would take the CPU their rate needs. The sanitized run has the second of them, alone too.
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -22,9 +23,10 @@ bash scripts/install.sh test
 echo "== release build (warnings are errors) =="
 cmake --preset ci
 cmake --build --preset ci
-rate_test='TwentyClientsKeepTheirRate'
-ctest --preset ci -j2 -LE container -E "$rate_test"
-ctest --preset ci -R "$rate_test" --no-tests=error
+# The tests that count a server's frames against the wall clock run alone, after the others.
+paced='TwentyClientsKeepTheirRate|SubscribeChoosesRateAndEncoding'
+ctest --preset ci -j2 -LE container -E "$paced"
+ctest --preset ci -R "$paced" --no-tests=error
 
 echo "== container test (in the background while the sanitized build compiles) =="
 container_log="build/ci/container-test.log"
@@ -47,10 +49,13 @@ echo "== AddressSanitizer + UBSan tests =="
 # and the run of every shipped scene (the fold, the stack and the twist among them), run in the
 # Release build only: sanitized, each takes many minutes. Their cheaper siblings (bad input, the
 # intersection check's own cases, layers on a slope, turning edges and spinning obstacles) run
-# here. Of the Python tests, the client's (every command against the sanitized server) run here;
-# the replay and the examples, which drive long simulations rather than new server paths, run in
-# the Release build.
-heavy='ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging|python_(replay|examples)'
+# here. The Python tests run in the Release build: against a sanitized server the default cloth,
+# whose hanging corners fold and are searched for self-contact every step, no longer keeps 60
+# frames/s, which the client's streaming test assumes; the server's own paths run sanitized in
+# the C++ server and process tests.
+heavy='ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -j2 -E "$rate_test|$heavy" -LE 'web|browser|container|bench'
+  ctest --preset asan -j2 -E "$paced|$heavy" -LE 'web|browser|container|bench|python'
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --preset asan -R 'SubscribeChoosesRateAndEncoding' --no-tests=error
 

@@ -28,9 +28,13 @@ using net::WsClient;
 
 constexpr milliseconds kWait{10000};
 
-// A 16 x 16 vertical cloth hanging from its top edge: light to simulate, quick to stream.
+// A 16 x 16 vertical cloth hanging from its top edge: light to simulate, quick to stream. Its
+// self-collision is off: these tests are about the server, whose frame rate they count, also
+// in the sanitized build.
 json hanging_scene(int n = 16) {
-  return {{"name", "test"}, {"sleep", false}, {"cloths", json::array({{{"nx", n}, {"ny", n}, {"pins", "top_edge"}}})}};
+  return {{"name", "test"},
+          {"sleep", false},
+          {"cloths", json::array({{{"nx", n}, {"ny", n}, {"pins", "top_edge"}, {"self_collision", false}}})}};
 }
 
 double mean_axis(const protocol::DecodedFrame& f, int axis) {
