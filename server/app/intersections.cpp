@@ -176,4 +176,13 @@ IntersectionReport check_intersections(const std::vector<Surface>& surfaces) {
   return report;
 }
 
+std::vector<Surface> surfaces_of(const Simulation& sim) {
+  std::vector<Surface> out;
+  for (ClothId id : sim.cloth_ids()) {
+    const ClothModel& m = sim.model(id);
+    out.push_back({&sim.positions(id), m.nx, m.ny, m.thickness});
+  }
+  return out;
+}
+
 }  // namespace drape

@@ -11,6 +11,7 @@
 
 #include <vector>
 
+#include "drape/core/simulation.hpp"
 #include "drape/core/types.hpp"
 
 namespace drape {
@@ -35,6 +36,8 @@ struct IntersectionReport {
 
 // Of every surface with itself and of every two surfaces.
 IntersectionReport check_intersections(const std::vector<Surface>& surfaces);
+// The surfaces of every cloth of the simulation, with their thicknesses (views of its positions).
+std::vector<Surface> surfaces_of(const Simulation& sim);
 
 // The exact test itself, for the tests of constructed cases: do the closed triangles meet?
 bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0, const Vec3& b1,

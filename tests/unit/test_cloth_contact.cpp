@@ -33,15 +33,6 @@ void pin_everything(Simulation& sim, ClothId id) {
   sim.pin_at_rest(id, all);
 }
 
-std::vector<Surface> surfaces(const Simulation& sim) {
-  std::vector<Surface> out;
-  for (ClothId id : sim.cloth_ids()) {
-    const ClothModel& m = sim.model(id);
-    out.push_back({&sim.positions(id), m.nx, m.ny, m.thickness});
-  }
-  return out;
-}
-
 double lowest(const Field3& x) { return x.col(1).minCoeff(); }
 
 // A 2 x 2 cloth of 1 cm (a small body of four particles) dropped flat at speed u onto a pinned
@@ -64,7 +55,7 @@ TEST(ClothContact, DroppedPatchRestsAtTheThicknessAtAnySpeed) {
       sim.advance(1.0 / 60.0);
       ASSERT_FALSE(sim.health(drop).diverged) << sim.health(drop).reason;
       lowest_seen = std::min(lowest_seen, lowest(sim.positions(drop)));
-      ASSERT_EQ(check_intersections(surfaces(sim)).intersecting_pairs, 0) << speed << " m/s, frame " << frame;
+      ASSERT_EQ(check_intersections(surfaces_of(sim)).intersecting_pairs, 0) << speed << " m/s, frame " << frame;
     }
     EXPECT_GT(lowest_seen, 0.0) << speed << " m/s: the body went through";
     // At rest on the patch, 1 mm (the mean thickness) above it, to within a tenth of it.
@@ -108,7 +99,7 @@ double slide_acceleration(double theta, double mu_s, double mu_k) {
   const double v0 = Vec3(sim.velocities(upper).colwise().mean().matrix().transpose()).dot(down_slope);
   test::run_frames(sim, 18, 1.0 / 60.0);
   EXPECT_FALSE(sim.health(upper).diverged) << sim.health(upper).reason;
-  EXPECT_EQ(check_intersections(surfaces(sim)).intersecting_pairs, 0);
+  EXPECT_EQ(check_intersections(surfaces_of(sim)).intersecting_pairs, 0);
   const double t = 0.3;
   const double s = (centre() - start).dot(down_slope);
   return 2.0 * (s - v0 * t) / (t * t);  // s = v0 t + a t^2 / 2
@@ -139,7 +130,7 @@ TEST(ClothContact, StackedClothsStaySeparated) {
   double closest = 1e300;
   for (int frame = 0; frame < 90; ++frame) {
     sim.advance(1.0 / 60.0);
-    const IntersectionReport r = check_intersections(surfaces(sim));
+    const IntersectionReport r = check_intersections(surfaces_of(sim));
     ASSERT_EQ(r.intersecting_pairs, 0) << "frame " << frame;
     closest = std::min(closest, r.min_distance_ratio);
   }
@@ -183,7 +174,7 @@ TEST(ClothContact, FoldedClothUnderAWeightNeverIntersectsItself) {
     }
   }
   sim.set_state(id, x, Field3::Zero(x.rows(), 3));
-  ASSERT_EQ(check_intersections(surfaces(sim)).intersecting_pairs, 0);
+  ASSERT_EQ(check_intersections(surfaces_of(sim)).intersecting_pairs, 0);
   Obstacle ground;
   ground.shape = ObstacleShape::plane;
   ground.center = Vec3::Zero();
@@ -200,7 +191,7 @@ TEST(ClothContact, FoldedClothUnderAWeightNeverIntersectsItself) {
   for (int frame = 0; frame < 100; ++frame) {  // 2000 steps
     sim.advance(1.0 / 60.0);
     ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
-    const IntersectionReport r = check_intersections(surfaces(sim));
+    const IntersectionReport r = check_intersections(surfaces_of(sim));
     ASSERT_EQ(r.intersecting_pairs, 0) << "frame " << frame;
     closest = std::min(closest, r.min_distance_ratio);
   }
@@ -233,7 +224,7 @@ std::uint64_t contact_scene(Method method, Executor* executor, bool round_trip) 
     sim.advance(1.0 / 60.0);
   }
   for (ClothId id : sim.cloth_ids()) EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
-  EXPECT_EQ(check_intersections(surfaces(sim)).intersecting_pairs, 0) << method_name(method);
+  EXPECT_EQ(check_intersections(surfaces_of(sim)).intersecting_pairs, 0) << method_name(method);
   return test::state_hash(sim);
 }
 

@@ -40,15 +40,6 @@ using nlohmann::json;
 constexpr double kFrame = 1.0 / 60.0;  // s
 constexpr double kLeastDistanceRatio = 0.5;
 
-std::vector<Surface> surfaces_of(const Simulation& sim) {
-  std::vector<Surface> out;
-  for (ClothId id : sim.cloth_ids()) {
-    const ClothModel& m = sim.model(id);
-    out.push_back({&sim.positions(id), m.nx, m.ny, m.thickness});
-  }
-  return out;
-}
-
 json read_scene(const std::string& name) {
   std::ifstream in(std::string(DRAPE_SCENE_DIR) + "/" + name + ".json", std::ios::binary);
   std::ostringstream text;

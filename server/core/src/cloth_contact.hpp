@@ -41,6 +41,7 @@
 // thread. The results do not depend on the number of threads.
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "contact_geometry.hpp"
@@ -175,7 +176,7 @@ class ContactSolver {
   long m_search = 0;
   Executor* m_executor = nullptr;
   std::vector<LeafPair> m_leaf_pairs;  // this search's, in the traversal's order
-  std::vector<LeafPair> m_to_gather;   // (member, node) of the leaves whose features it needs
+  std::vector<std::pair<int, int>> m_to_gather;  // (member, node) of the leaves whose features it needs
   struct Chunk {                       // one narrow-phase task's output
     std::vector<Pair> pairs;
     std::uint64_t tests = 0;

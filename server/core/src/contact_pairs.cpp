@@ -180,16 +180,16 @@ void ContactSolver::narrow_phase() {
       CachedFeatures& c = m_features[member][node];
       if (c.search == m_search) continue;
       c.search = m_search;
-      m_to_gather.push_back({member, node, member, node});
+      m_to_gather.emplace_back(member, node);
     }
   }
   const int gather_tasks = static_cast<int>((m_to_gather.size() + kLeafPairsPerTask - 1) / kLeafPairsPerTask);
   auto gather = [&](int t) {
     const std::size_t end = std::min(m_to_gather.size(), static_cast<std::size_t>(t + 1) * kLeafPairsPerTask);
     for (std::size_t k = static_cast<std::size_t>(t) * kLeafPairsPerTask; k < end; ++k) {
-      const ContactMember& m = m_members[m_to_gather[k].ma];
-      m_features[m_to_gather[k].ma][m_to_gather[k].a].features.gather(*m.tree, m_to_gather[k].a, *m.x0, *m.x,
-                                                                       0.5 * m.model->thickness);
+      const auto [member, node] = m_to_gather[k];
+      const ContactMember& m = m_members[member];
+      m_features[member][node].features.gather(*m.tree, node, *m.x0, *m.x, 0.5 * m.model->thickness);
     }
   };
   parallel_for(m_executor, gather_tasks, gather);

@@ -278,6 +278,9 @@ detail::StepContext Simulation::World::context(ClothEntry& e) {
 // neighbours' damping, are dropped.
 void Simulation::World::steer_pins(ClothEntry& e, double h) {
   ClothData& d = e.data;
+  Vec3 turned_about = Vec3::Zero();  // the last turn's omega and angle, and its rotation: the pins
+  double turned_by = 0.0;            // of one edge share them
+  Mat3 turn = Mat3::Identity();
   for (Pin& pin : d.pins) {
     Vec3 velocity;
     if (pin.grabbed) {
@@ -286,7 +289,11 @@ void Simulation::World::steer_pins(ClothEntry& e, double h) {
       if (speed > kMaxGrabSpeed) velocity *= kMaxGrabSpeed / speed;
     } else if (pin.angular_velocity != Vec3::Zero() && pin.turn_left > 0.0) {
       const double angle = std::min(pin.angular_velocity.norm() * h, pin.turn_left);  // rad
-      const Mat3 turn = Eigen::AngleAxisd(angle, pin.angular_velocity.normalized()).toRotationMatrix();
+      if (pin.angular_velocity != turned_about || angle != turned_by) {
+        turn = Eigen::AngleAxisd(angle, pin.angular_velocity.normalized()).toRotationMatrix();
+        turned_about = pin.angular_velocity;
+        turned_by = angle;
+      }
       velocity = (pin.pivot + turn * (pin.position - pin.pivot) - pin.position) / h;
     } else if (pin.angular_velocity != Vec3::Zero()) {  // its turn is done: a still pin from now on
       pin.angular_velocity = Vec3::Zero();
