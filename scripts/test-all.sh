@@ -11,10 +11,11 @@
 #     the server's and its process's tests (the end-to-end rate test, the Python tests, the drape
 #     bench checks and the heaviest contact scenes run in the Release build only: sanitizers
 #     slow them by design).
-# Tests run two at a time (ctest -j2), except the two that count a server's frames against the
-# wall clock (20 clients keep 60 frames/s while one stalls; a subscriber at 10 frames/s sees
-# every sixth of 60), which run alone after the others: a test beside them on a 2-core machine
-# would take the CPU their rate needs. The sanitized run has the second of them, alone too.
+# Tests run two at a time (ctest -j2), except the paced ones (Server.Paced*), which count a
+# server's frames against the wall clock (20 clients keep 60 frames/s while one stalls; a
+# subscriber at 10 frames/s sees every sixth of 60): they run alone after the others, in the
+# Release build only, as a test beside them on a 2-core machine, or a sanitizer, takes the CPU
+# their rate needs (the world then falls behind its schedule and is sent frames by wall time).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -24,7 +25,7 @@ echo "== release build (warnings are errors) =="
 cmake --preset ci
 cmake --build --preset ci
 # The tests that count a server's frames against the wall clock run alone, after the others.
-paced='TwentyClientsKeepTheirRate|SubscribeChoosesRateAndEncoding'
+paced='Server\.Paced'
 ctest --preset ci -j2 -LE container -E "$paced"
 ctest --preset ci -R "$paced" --no-tests=error
 
@@ -56,6 +57,4 @@ echo "== AddressSanitizer + UBSan tests =="
 heavy='ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --preset asan -j2 -E "$paced|$heavy" -LE 'web|browser|container|bench|python'
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --preset asan -R 'SubscribeChoosesRateAndEncoding' --no-tests=error
 

@@ -237,15 +237,11 @@ TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   auto c = connect();
   const json reply = ok(*c, {{"type", "subscribe"}, {"rate", 10}, {"encoding", "q16"}});
   EXPECT_EQ(reply["rate"], 10.0);
+  EXPECT_EQ(ok(*c, {{"type", "subscribe"}, {"rate", 1000}})["rate"], 60.0) << "capped at the server's rate";
   const protocol::DecodedFrame first = c->wait_frame(kWait, [&](const protocol::DecodedFrame& f) {
                                           return f.header.encoding == protocol::Encoding::q16;
                                         }).value_or(protocol::DecodedFrame{});
   ASSERT_EQ(first.header.vertex_count, 256u);
-  // At 10 of the server's 60 frames/s the client sees every sixth frame.
-  std::vector<std::uint32_t> indices{first.header.frame};
-  while (indices.size() < 8) indices.push_back(c->wait_frame(kWait).value().header.frame);
-  for (std::size_t k = 1; k < indices.size(); ++k)
-    EXPECT_EQ(indices[k] - indices[k - 1], 6u) << "frames " << ::testing::PrintToString(indices);
   // q16 positions stay within the frame's bounds and near the cloth's plane.
   for (std::size_t k = 0; k < first.header.vertex_count; ++k) EXPECT_LE(std::abs(first.positions[3 * k + 2]), 0.1);
   ok(*c, {{"type", "subscribe"}, {"frames", false}});
@@ -255,6 +251,22 @@ TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   c->wait_json("stats", kWait);
   c->wait_json("stats", kWait);
   for (const net::Received& m : c->take_all()) EXPECT_FALSE(m.binary) << "no frames after frames: false";
+}
+
+// Paced: it counts the server's frames against the wall clock, so it holds only while the world
+// keeps its schedule (an optimised build with the CPU to itself; scripts/test-all.sh runs it
+// alone). A world slower than real time is also sent frames by wall time (PROTOCOL.md 6.2).
+TEST_F(Server, PacedSubscriberAtTenFramesASecondSeesEverySixthFrame) {
+  start();
+  auto c = connect();
+  ok(*c, {{"type", "subscribe"}, {"rate", 10}, {"encoding", "q16"}});
+  // At 10 of the server's 60 frames/s the client sees every sixth frame (counted from the first
+  // frame of the new subscription: the new encoding tells it from frames sent before).
+  const auto is_q16 = [](const protocol::DecodedFrame& f) { return f.header.encoding == protocol::Encoding::q16; };
+  std::vector<std::uint32_t> indices{c->wait_frame(kWait, is_q16).value().header.frame};
+  while (indices.size() < 8) indices.push_back(c->wait_frame(kWait).value().header.frame);
+  for (std::size_t k = 1; k < indices.size(); ++k)
+    EXPECT_EQ(indices[k] - indices[k - 1], 6u) << "frames " << ::testing::PrintToString(indices);
 }
 
 TEST_F(Server, ASlowSubscriberStillSeesChangesMadeWhilePaused) {
@@ -395,7 +407,7 @@ TEST_F(Server, HttpServesFilesHealthAndRefusesTraversal) {
   std::filesystem::remove_all(web);
 }
 
-TEST_F(Server, TwentyClientsKeepTheirRateWhileOneIsStalled) {
+TEST_F(Server, PacedTwentyClientsKeepTheirRateWhileOneIsStalled) {
   // What is measured is the network's fan-out, so the 64 x 64 cloth is cheap to step whatever the
   // machine: heavy particles under weak gravity, symplectic Euler with steps of up to a frame
   // (three steps a frame, as in drape bench stream), so that the simulation leaves the frame's
