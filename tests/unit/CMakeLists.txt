@@ -24,12 +24,14 @@ gtest_discover_tests(drape_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cor
 
 # The protocol codec, the static file server and the served world (no sockets).
 add_executable(drape_server_tests
+  test_bench_report.cpp
   test_frame_codec.cpp
   test_protocol_messages.cpp
   test_served_world.cpp
   test_static_files.cpp
 )
-target_link_libraries(drape_server_tests PRIVATE drape_runtime drape_protocol GTest::gtest GTest::gtest_main)
+target_link_libraries(drape_server_tests PRIVATE drape_runtime drape_protocol drape_bench_report GTest::gtest
+                                                 GTest::gtest_main)
 target_compile_definitions(drape_server_tests PRIVATE DRAPE_PROTOCOL_DIR="${PROJECT_SOURCE_DIR}/protocol")
 drape_target_defaults(drape_server_tests)
 gtest_discover_tests(drape_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)

@@ -231,10 +231,10 @@ std::uint64_t contact_scene(Method method, Executor* executor, bool round_trip) 
 // Golden hashes of the scene above, per method: a change to the numerics of contact that alters
 // any bit must update them deliberately.
 const test::Golden kContactGolden[] = {
-    {Method::rk4, 0xae81255e591f636dull},
-    {Method::velocity_verlet, 0x26855b9e972d053aull},
-    {Method::symplectic_euler, 0xd5158c4afc975aa3ull},
-    {Method::dopri5, 0x06db696949f4b7e6ull},
+    {Method::rk4, 0x68e5dd32b6d67138ull},
+    {Method::velocity_verlet, 0x44cbcf6b814f4bd0ull},
+    {Method::symplectic_euler, 0x76666d79dc622d7dull},
+    {Method::dopri5, 0x816f2e20cc9ec920ull},
 };
 
 TEST(ClothContact, SameBitsOnAnyThreadCountAndAcrossRestore) {

@@ -68,7 +68,11 @@ Axis make_axis(const std::vector<const std::vector<double>*>& values, bool log) 
     a.hi = std::pow(10.0, std::ceil(std::log10(hi)));
     if (a.hi <= a.lo) a.hi = a.lo * 10;
   } else {
-    const double pad = hi > lo ? 0.05 * (hi - lo) : 1.0;
+    // A range narrower than a millionth of the values (equal values, or ones apart by rounding)
+    // is padded by a twentieth of their size: a tick step below their spacing would never
+    // advance.
+    const double scale = std::max(std::abs(lo), std::abs(hi));
+    const double pad = hi - lo > 1e-6 * scale ? 0.05 * (hi - lo) : scale > 0 ? 0.05 * scale : 1.0;
     a.lo = lo - pad;
     a.hi = hi + pad;
   }

@@ -259,12 +259,16 @@ void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothCont
     counters.contact_candidates += m_pairs.size();
     double thinnest = 1e300;
     for (int k = 0; k < m_member_count; ++k) thinnest = std::min(thinnest, m_members[k].model->thickness);
-    const std::uint64_t acted = respond(h, params);
-    counters.contacts += acted;
     // The boxes were grown by half a thickness on each side: a response that moved no particle
     // farther than that leaves every pair whose boxes swept to the new positions touch (without
-    // growth) among those found. Otherwise they are found again.
-    if (m_largest_move >= 0.5 * thinnest) find_pairs(params, skips);
+    // growth) among those found. Otherwise they are found again, and the pairs that the
+    // response's moves brought within their thickness get a response of their own (at most
+    // kResponseRounds in all).
+    for (int round = 0; round < kResponseRounds; ++round) {
+      counters.contacts += respond(h, params);
+      if (m_largest_move < 0.5 * thinnest) break;
+      find_pairs(params, skips);
+    }
     int failing = 0;
     for (int round = 0; round < kMostZoneRounds; ++round) {
       failing = certify_and_zone(h);

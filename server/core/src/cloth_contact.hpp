@@ -23,6 +23,12 @@
 //     position's change / h, and then each pair that acted gets a velocity impulse: an
 //     approaching relative normal velocity is taken away (an inelastic contact), with Coulomb
 //     friction on the relative tangential velocity bounded by it (kIterations sweeps again).
+//     A point whose projection falls outside the face at x0 (or edges whose lines meet beyond
+//     their ends) but inside it at x1 has slid onto it during the step: it takes the frame of
+//     x1, its normal turned to the side the features started on. When the response moved a
+//     particle by half a thickness or more, the pairs are found again from the new positions and
+//     those its moves brought close get a response too (kResponseRounds in all), so that one
+//     layer pushed away from another is not left inside a third.
 //  2. Guarantee. Every candidate pair is certified never to touch as its particles move linearly
 //     from x0 to their final positions (certify_apart). By induction from an intersection-free
 //     state, a motion in which no point-triangle and no edge-edge pair touches leaves no two
@@ -55,6 +61,7 @@ constexpr double kConverged =
     1e-6;  // a sweep that changes no separation by more than this (of the thickness) ends them
 constexpr double kRecoverySpeed = 0.1;       // m/s, the most an overlap is undone per second
 constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction of the thickness
+constexpr int kResponseRounds = 3;  // responses per pass, each to the pairs found after the last
 constexpr int kMostZoneRounds = 64;
 constexpr double kInside = 0.01;  // a response's reach past a face's or an edge's end, of its size
 constexpr int kLeafPairsPerTask = 16;  // the narrow phase's chunk of leaf pairs (fixed: results never depend on it)

@@ -310,13 +310,13 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
   // A pair whose features stay farther apart than their thickness over the whole step needs
   // neither a response nor a certificate: with m the motion bound of certify_apart, the
   // distance never falls below its value at the step's middle minus m.
-  std::array<Vec3, 4> at, motion, middle;
+  std::array<Vec3, 4> at, end, motion, middle;
   Vec3 mean = Vec3::Zero();
   for (int k = 0; k < 4; ++k) {
     at[k] = x0(p[k]);
-    const Vec3 end = x(p[k]);
-    middle[k] = 0.5 * (at[k] + end);
-    motion[k] = end - at[k];
+    end[k] = x(p[k]);
+    middle[k] = 0.5 * (at[k] + end[k]);
+    motion[k] = end[k] - at[k];
     mean += 0.25 * motion[k];
   }
   double m2 = 0.0;
@@ -327,6 +327,21 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
   std::copy(p, p + 4, pair.p);
   pair.thickness = thickness;
   pair.contact = contact_frame(kind, at);
+  // A point that slides onto a face (or edges that slide across each other) during the step has
+  // no frame at x0; the frame of the step's end then holds it, its normal turned to the side
+  // the features started on (so that a pair that crossed is pushed back, not through).
+  if (pair.contact.normal == Vec3::Zero()) {
+    Contact c = contact_frame(kind, end);
+    if (c.normal == Vec3::Zero()) return;
+    Vec3 separation = Vec3::Zero();
+    for (int k = 0; k < 4; ++k) separation += c.w[k] * at[k];
+    c.distance = c.normal.dot(separation);
+    if (c.distance < 0.0) {
+      c.normal = -c.normal;
+      c.distance = -c.distance;
+    }
+    pair.contact = c;
+  }
 }
 
 }  // namespace drape::detail
