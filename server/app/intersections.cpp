@@ -115,12 +115,12 @@ IntersectionReport check_intersections(const std::vector<Surface>& surfaces) {
   report.min_distance_ratio = std::numeric_limits<double>::infinity();
   const std::vector<Triangle> triangles = triangles_of(surfaces);
   if (triangles.empty()) return report;
-  // Grid cells of twice the mean triangle size (or the largest thickness, if larger); each
-  // triangle's box, grown by half its surface's thickness, is entered in every cell it meets.
+  // Grid cells of twice the mean triangle size (or twice the largest thickness, if larger); each
+  // triangle's box, grown by its surface's thickness, is entered in every cell it meets.
   double size = 0.0, thickest = 0.0;
   for (const Triangle& t : triangles) size += t.box.sizes().maxCoeff();
   for (const Surface& s : surfaces) thickest = std::max(thickest, s.thickness);
-  const double cell = std::max(2.0 * size / static_cast<double>(triangles.size()), thickest);
+  const double cell = std::max(2.0 * size / static_cast<double>(triangles.size()), 2.0 * thickest);
   std::vector<Eigen::AlignedBox3d> grown(triangles.size());
   std::vector<std::pair<std::uint64_t, int>> entries;  // (cell key, triangle)
   const auto index = [cell](double v) { return static_cast<std::int64_t>(std::floor(v / cell)); };
@@ -129,7 +129,7 @@ IntersectionReport check_intersections(const std::vector<Surface>& surfaces) {
     return (part(i) << 42) | (part(j) << 21) | part(k);
   };
   for (int t = 0; t < static_cast<int>(triangles.size()); ++t) {
-    const double margin = 0.5 * surfaces[triangles[t].surface].thickness;
+    const double margin = surfaces[triangles[t].surface].thickness;
     grown[t] = Eigen::AlignedBox3d(triangles[t].box.min().array() - margin, triangles[t].box.max().array() + margin);
     for (std::int64_t i = index(grown[t].min().x()); i <= index(grown[t].max().x()); ++i) {
       for (std::int64_t j = index(grown[t].min().y()); j <= index(grown[t].max().y()); ++j) {
@@ -165,10 +165,8 @@ IntersectionReport check_intersections(const std::vector<Surface>& surfaces) {
         }
         const double thickness = 0.5 * (surfaces[a.surface].thickness + surfaces[b.surface].thickness);
         const double distance = feature_distance(pa, a.p, pb, b.p, same);
-        if (distance < thickness) {
-          ++report.near_pairs;
-          report.min_distance_ratio = std::min(report.min_distance_ratio, distance / thickness);
-        }
+        if (distance < 2.0 * thickness) report.min_distance_ratio = std::min(report.min_distance_ratio, distance / thickness);
+        if (distance < thickness) ++report.near_pairs;
       }
     }
     begin = end;

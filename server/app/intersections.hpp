@@ -27,9 +27,9 @@ struct Surface {
 
 struct IntersectionReport {
   long intersecting_pairs = 0;  // triangle pairs sharing no particle that intersect (touching counts)
-  // Over point-triangle and edge-edge pairs that share no particle and are within their
+  // Over point-triangle and edge-edge pairs that share no particle and are within twice their
   // thickness of each other: the smallest distance over the pair's thickness (the mean of the
-  // two cloths'); +infinity if no pair is that close.
+  // two cloths'); +infinity if no pair is that close (layers resting at the thickness give 1).
   double min_distance_ratio = 0.0;
   long near_pairs = 0;  // triangle pairs with such features within their thickness
 };

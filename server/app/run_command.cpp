@@ -198,6 +198,7 @@ int run_simulation(const RunOptions& o) {
                         {"candidates", work.contact_candidates},
                         {"contacts", work.contacts},
                         {"fallbacks", work.contact_fallbacks},
+                        {"passes", work.contact_passes},
                         {"steps", work.steps}};
   summary["cloths"] = json::array();
   for (ClothId id : sim.cloth_ids()) {

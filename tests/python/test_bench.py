@@ -110,6 +110,12 @@ class Bench(unittest.TestCase):
                 if scene == "at rest":  # asleep: not stepped, and no further than 1 mm from awake
                     self.assertEqual(row["work_skipped"], 0)
                     self.assertLessEqual(row["max_difference_m"], 1e-3)
+                elif scene == "two cloths at rest, one on the other":
+                    # contact intervals: one contact pass per frame instead of one per step, the
+                    # layers no further than 1 mm from those resolved after every step
+                    self.assertEqual(row["work_skipped"], 1)
+                    self.assertGreater(row["work_not_skipped"], 4)
+                    self.assertLessEqual(row["max_difference_m"], 1e-3)
                 elif scene != "no client connected":  # the skips of the core change no bit
                     self.assertEqual(row["max_difference_m"], 0)
         for scene in ("no wind, damped springs", "no wind, undamped springs", "8 obstacles far from the cloth",
@@ -132,14 +138,13 @@ class Bench(unittest.TestCase):
                                       "contact_tunnelling.svg"})
         rows = {r["scene"]: r for r in suite["tables"]["contact"]}
         self.assertEqual(set(rows), {"hanging", "fold", "stack", "twist", "spin"})
-        for row in rows.values():  # no features within the thickness at all: infinitely far, null in JSON
+        for row in rows.values():  # no features within twice the thickness: infinitely far, null in JSON
             if row["min_distance_over_thickness"] is None:
                 row["min_distance_over_thickness"] = float("inf")
         for scene, row in rows.items():
             with self.subTest(scene=scene):
                 self.assertEqual((row["intersecting_pairs_max"], row["failures"]), (0, 0))
-                if scene != "twist":  # its wrung rope is pressed tighter than the thickness: reported, not promised
-                    self.assertGreaterEqual(row["min_distance_over_thickness"], 0.5)
+                self.assertGreaterEqual(row["min_distance_over_thickness"], 0.5)
                 self.assertGreater(row["min_distance_over_thickness"], 0)  # apart, not touching
                 self.assertGreater(row["ms_per_frame_on"], 0)
                 self.assertEqual(row["particles"], (4 if scene == "stack" else 1) * row["n"] ** 2)

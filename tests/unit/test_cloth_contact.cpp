@@ -142,6 +142,80 @@ TEST(ClothContact, StackedClothsStaySeparated) {
   EXPECT_GT(sim.contact_stats(b).contacts, 0u);
 }
 
+// Two layers lying on the ground, one a thickness above the other, and the contact passes each
+// frame takes: one per frame at rest with contact intervals, one per step without; a layer thrown
+// down at 3 m/s gets passes close enough for it to close by at most half a spacing per pass.
+struct Layers {
+  Simulation sim;
+  ClothId lower = 0, upper = 0;
+  explicit Layers(bool intervals, double upper_speed = 0.0) {
+    sim.set_sleep(SleepSettings{false});
+    Skips skips;
+    skips.contact_intervals = intervals;
+    sim.set_skips(skips);
+    Obstacle ground;
+    ground.shape = ObstacleShape::plane;
+    ground.center = Vec3::Zero();
+    sim.add_obstacle(ground);
+    lower = sim.add_cloth(horizontal(16, 0.5, 0.0, 5e-3));
+    upper = sim.add_cloth(horizontal(16, 0.4, upper_speed > 0.0 ? 0.1 : 5.2e-3, 5e-3));
+    if (upper_speed > 0.0) {
+      Field3 v = Field3::Zero(sim.model(upper).particle_count(), 3);
+      v.col(1).setConstant(-upper_speed);
+      sim.set_state(upper, sim.positions(upper), v);
+    }
+  }
+  // Frames advanced, each checked exactly; returns the passes and steps they took.
+  std::pair<std::uint64_t, std::uint64_t> advance(int frames, double* closest = nullptr) {
+    sim.reset_counters();
+    for (int frame = 0; frame < frames; ++frame) {
+      sim.advance(1.0 / 60.0);
+      const IntersectionReport r = check_intersections(surfaces_of(sim));
+      EXPECT_EQ(r.intersecting_pairs, 0) << "frame " << frame;
+      if (closest) *closest = std::min(*closest, r.min_distance_ratio);
+    }
+    return {sim.counters().contact_passes, sim.counters().steps / 2};  // steps of each of the two cloths
+  }
+};
+
+TEST(ClothContact, LayersAtRestTakeOnePassPerFrame) {
+  Layers with(true), without(false);
+  const auto [passes, steps] = with.advance(30);
+  EXPECT_EQ(passes, 30u) << "one pass per frame";
+  EXPECT_GT(steps, 30u * 4u) << "the frames have several steps each";
+  const auto [passes_off, steps_off] = without.advance(30);
+  EXPECT_EQ(passes_off, steps_off) << "one pass per step";
+  // Both keep the upper layer on the lower one, at the thickness, within a tenth of it.
+  for (const Layers* layers : {&with, &without}) {
+    EXPECT_NEAR(layers->sim.positions(layers->upper).col(1).mean(), 5e-3, 5e-4);
+    EXPECT_NEAR(layers->sim.positions(layers->lower).col(1).mean(), 0.0, 5e-4);
+  }
+}
+
+TEST(ClothContact, AFallingLayerTakesAPassPerHalfSpacingOfApproach) {
+  Layers layers(true, 3.0);
+  double closest = 1e300;
+  // The first frame, before the layers meet: the upper layer falls at 3 m/s and faster, so each
+  // interval lasts at most (sqrt(v^2 + g s / 2) - v) / g, with s the smaller spacing (0.4 / 15
+  // m), or one step where that is shorter than a step.
+  const auto [passes, steps] = layers.advance(1, &closest);
+  const double spacing = 0.4 / 15.0, g = 9.81, v = 3.0, frame = 1.0 / 60.0;
+  const double longest = std::max((std::sqrt(v * v + g * 0.5 * spacing) - v) / g, frame / static_cast<double>(steps));
+  EXPECT_GE(static_cast<double>(passes), std::floor(frame / longest));
+  EXPECT_LT(passes, steps) << "fewer passes than steps";
+  layers.advance(10, &closest);  // it lands and comes to rest on the lower one
+  EXPECT_GE(closest, 0.5);
+}
+
+// The response does not press a layer into the ground it lies on: held particles keep their
+// height, and the upper layer is lifted instead (the lower cloth stays on the plane y = 0).
+TEST(ClothContact, LayersOnTheGroundAreLiftedFromBelowNotPressedIntoIt) {
+  Layers layers(true, 2.0);
+  layers.advance(40);
+  EXPECT_GE(lowest(layers.sim.positions(layers.lower)), -1e-4);
+  EXPECT_NEAR(layers.sim.positions(layers.upper).col(1).mean(), 5e-3, 1e-3);
+}
+
 // A strip folded in two on the ground (its upper half laid back over the lower one around a
 // crease of radius R), pressed by a heavy sphere, for 2000 steps.
 TEST(ClothContact, FoldedClothUnderAWeightNeverIntersectsItself) {
@@ -231,10 +305,10 @@ std::uint64_t contact_scene(Method method, Executor* executor, bool round_trip) 
 // Golden hashes of the scene above, per method: a change to the numerics of contact that alters
 // any bit must update them deliberately.
 const test::Golden kContactGolden[] = {
-    {Method::rk4, 0x68e5dd32b6d67138ull},
-    {Method::velocity_verlet, 0x44cbcf6b814f4bd0ull},
-    {Method::symplectic_euler, 0x76666d79dc622d7dull},
-    {Method::dopri5, 0x816f2e20cc9ec920ull},
+    {Method::rk4, 0x81d40d14a8f7b332ull},
+    {Method::velocity_verlet, 0x79e88bedbc900796ull},
+    {Method::symplectic_euler, 0x190df03c17380285ull},
+    {Method::dopri5, 0x58976b9d0a513c0full},
 };
 
 TEST(ClothContact, SameBitsOnAnyThreadCountAndAcrossRestore) {

@@ -78,6 +78,13 @@ TEST(Intersections, TwoSheetsAreCheckedAgainstEachOtherWithTheirThickness) {
   EXPECT_EQ(apart.intersecting_pairs, 0);
   EXPECT_NEAR(apart.min_distance_ratio, 0.5, 1e-12);
   EXPECT_GT(apart.near_pairs, 0);
+  // Farther than the thickness but within twice it: the distance is reported, no pair is near.
+  const Field3 resting = flat(6, 6, 0.1, 0.012);
+  const IntersectionReport above = check_intersections({{&lower, 6, 6, 0.006}, {&resting, 6, 6, 0.010}});
+  EXPECT_NEAR(above.min_distance_ratio, 1.5, 1e-12);
+  EXPECT_EQ(above.near_pairs, 0);
+  const Field3 far = flat(6, 6, 0.1, 0.017);  // beyond twice the thickness: none
+  EXPECT_TRUE(std::isinf(check_intersections({{&lower, 6, 6, 0.006}, {&far, 6, 6, 0.010}}).min_distance_ratio));
   const Field3 through = flat(6, 6, 0.1, 0.0);
   Field3 tilted = through;
   for (int p = 0; p < 36; ++p) tilted(p, 1) = tilted(p, 2) - 0.25;  // a sheet tilted through the other

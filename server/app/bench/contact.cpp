@@ -112,11 +112,6 @@ struct SceneCase {
   std::string scene;
   std::vector<int> sizes;
   double seconds;  // simulated
-  // Whether the distance between features is checked to stay at least kLeastDistanceRatio of
-  // the thickness. The twist's turning edges wring its rope tighter than the response keeps
-  // the thickness (an open target): its distance is measured and reported, not checked; its
-  // intersections are.
-  bool holds_thickness = true;
 };
 
 // A small cloth thrown flat at a pinned one at `speed` m/s; every frame checked.
@@ -159,12 +154,12 @@ SuiteResult contact_suite(const BenchOptions& o) {
       o.quick ? std::vector<SceneCase>{{"hanging", {24}, 0.5},
                                        {"fold", {24}, 1.0},
                                        {"stack", {12}, 1.5},
-                                       {"twist", {12}, 1.5, false},
+                                       {"twist", {12}, 1.5},
                                        {"spin", {16}, 1.0}}
               : std::vector<SceneCase>{{"hanging", {64, 128}, 1.0},
                                        {"fold", {64, 128}, 2.0},
                                        {"stack", {32, 64}, 2.0},
-                                       {"twist", {64, 128}, 4.2, false},
+                                       {"twist", {64, 128}, 4.2},
                                        {"spin", {40, 80}, 2.0}};
   Table table("contact",
               "contact: self-collision and contact between cloths on and off (1 thread, 1/60 s frames, the scene's "
@@ -217,11 +212,9 @@ SuiteResult contact_suite(const BenchOptions& o) {
                    std::to_string(with.most_intersecting) + " intersecting pairs at most, " +
                        std::to_string(with.contact.failures) + " failures" + (with.diverged ? ", diverged" : ""));
       result.figures["min_distance_over_thickness"][name] = with.min_distance_ratio;
-      if (c.holds_thickness) {
-        result.check(name + ": distance at least half the thickness", with.min_distance_ratio >= kLeastDistanceRatio,
-                     "smallest distance " + format_number(with.min_distance_ratio, 3) + " thickness (at least " +
-                         format_number(kLeastDistanceRatio, 2) + ")");
-      }
+      result.check(name + ": distance at least half the thickness", with.min_distance_ratio >= kLeastDistanceRatio,
+                   "smallest distance " + format_number(with.min_distance_ratio, 3) + " thickness (at least " +
+                       format_number(kLeastDistanceRatio, 2) + ")");
     }
     cost.series.push_back(std::move(on));
     cost.series.push_back(std::move(off));

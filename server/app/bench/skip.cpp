@@ -1,5 +1,5 @@
 // The skip suite: what not doing the work a scene does not need saves, and what it costs in
-// accuracy (nothing, except for sleeping).
+// accuracy (nothing, except for sleeping and contact intervals).
 //
 // Each case is one scene run twice on one thread, frames of 1/60 s in auto-substep mode (RK4):
 // with every skip on (as Drape runs), and with one skip off (Skips, SleepSettings, or the
@@ -7,8 +7,9 @@
 // timed in batches, restoring that state between batches outside the timed region, so both
 // measure the same motion. The work the skip avoids is read from the core's counters (or
 // counted, for the encoding), per frame. The results are then compared after the same frames
-// from the same start: the skips of Skips must change no bit; a cloth asleep must stay within
-// kSleepTolerance of the same cloth kept awake (the encoding never touches the simulation).
+// from the same start: the skips of Skips must change no bit, except contact intervals, whose
+// layers at rest must stay within kSleepTolerance of those resolved after every step, as a
+// cloth asleep must of the same cloth kept awake (the encoding never touches the simulation).
 
 #include <chrono>
 #include <cmath>
@@ -153,6 +154,32 @@ std::vector<Case> cases(int n) {
   };
   all.push_back({"two cloths 1 m apart", "distant cloths", "contact box tests", two_apart,
                  disable_skip(&Skips::distant_cloths), contact_tests});
+
+  // Two cloths at rest on a floor, one on the other at its thickness: one contact pass per
+  // frame with contact intervals, one per step without (the layers' rest moves them within
+  // kSleepTolerance).
+  const auto layered = [n](Simulation& sim) {
+    sim.set_sleep(SleepSettings{false});
+    Obstacle floor;
+    floor.shape = ObstacleShape::plane;
+    floor.center = Vec3::Zero();
+    floor.normal = Vec3::UnitY();
+    sim.add_obstacle(floor);
+    for (int layer = 0; layer < 2; ++layer) {
+      ClothSpec spec = scenes::hanging_cloth(n / 2);
+      spec.pins = PinPreset::none;
+      spec.thickness = 4e-3;
+      spec.u_axis = Vec3::UnitX();
+      spec.v_axis = -Vec3::UnitZ();
+      spec.origin = Vec3(-0.5, 1e-3 + 1.05 * *spec.thickness * layer, 0.5);
+      sim.add_cloth(spec);
+    }
+  };
+  Case resting{"two cloths at rest, one on the other", "contact intervals", "contact passes", layered,
+               disable_skip(&Skips::contact_intervals),
+               [](const WorkCounters& w, double) { return static_cast<double>(w.contact_passes); }};
+  resting.effect = Case::Effect::within_tolerance;
+  all.push_back(resting);
 
   const auto particle_updates = [](const WorkCounters& w, double) { return static_cast<double>(w.integrated_particles); };
   all.push_back({"top edge pinned", "pinned particles", "particle updates",

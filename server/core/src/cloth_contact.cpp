@@ -29,18 +29,16 @@ int ContactSolver::find(int s) {
 // must keep n . r >= pair.lower; the accumulated normal change N >= 0 is what that takes, and
 // the accumulated tangential change T cancels the tangential part of r while |T| <= mu_s N and
 // is mu_k N long against it otherwise. A change c of r moves particle k by (share_k / W) c.
-double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, bool velocities,
-                            const ClothContact& params) {
+double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, const std::vector<Vec3>& held_from,
+                            bool velocities, const ClothContact& params) {
   double largest = 0.0;  // the largest change of any pair's r
-  for (int index : m_active) {
-    Pair& pair = m_pairs[index];
+  for (SweepRow& pair : m_rows) {
     double& normal = velocities ? pair.impulse_total : pair.normal_total;
     Vec3& tangential = velocities ? pair.tangent_impulse : pair.tangent_total;
     if (velocities && !(pair.normal_total > 0.0)) continue;  // only pairs that acted
-    const Vec3& n = pair.contact.normal;
+    const Vec3& n = pair.normal;
     Vec3 r = Vec3::Zero();
-    for (int k = 0; k < 4; ++k)
-      r += pair.contact.w[k] * (base ? Vec3(q[pair.local[k]] - (*base)[pair.local[k]]) : q[pair.local[k]]);
+    for (int k = 0; k < 4; ++k) r += pair.w[k] * (base ? Vec3(q[pair.local[k]] - (*base)[pair.local[k]]) : q[pair.local[k]]);
     const double lower = velocities ? 0.0 : pair.lower;
     const double total = std::max(0.0, normal + (lower - n.dot(r)));
     const double dn = total - normal;
@@ -54,7 +52,16 @@ double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base,
     tangential = tangent;
     if (change == Vec3::Zero()) continue;
     largest = std::max(largest, change.norm());
-    for (int k = 0; k < 4; ++k) q[pair.local[k]] += (pair.share[k] / pair.weight) * change;
+    for (int k = 0; k < 4; ++k) {
+      const int l = pair.local[k];
+      q[l] += pair.coefficient[k] * change;
+      // A particle an obstacle holds keeps m . (q - held_from) >= 0 along its outward normal m:
+      // the layers above it are pushed away instead (the next sweeps see the gap it left).
+      if (m_hold_of[l] < 0) continue;
+      const Vec3& m = m_hold_normal[m_hold_of[l]];
+      const double into = m.dot(q[l] - held_from[l]);
+      if (into < 0.0) q[l] -= into * m;
+    }
   }
   return largest;
 }
@@ -103,15 +110,39 @@ std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
     m_base[l] = x0(r);
   }
   m_start = m_q;
-  m_active.clear();
-  for (int k = 0; k < static_cast<int>(m_pairs.size()); ++k) {
-    if (m_pairs[k].weight > 0.0) m_active.push_back(k);
+  // The particles obstacles hold, by local index.
+  m_hold_of.assign(n, -1);
+  m_hold_normal.clear();
+  for (int k = 0; k < m_member_count; ++k) {
+    if (!m_members[k].held) continue;
+    for (const auto& [particle, normal] : *m_members[k].held) {
+      const int l = m_local[m_offset[k] + particle];
+      if (l < 0 || m_hold_of[l] >= 0) continue;  // in no pair, or held already (one normal each)
+      m_hold_of[l] = static_cast<int>(m_hold_normal.size());
+      m_hold_normal.push_back(normal);
+    }
   }
-  // Sweeps until no pair's separation changes by more than kConverged of its thickness.
+  // The acting pairs packed in their order, so that the sweeps stream through them, swept until
+  // no pair's separation changes by more than kConverged of its thickness.
+  m_rows.clear();
+  m_row_pair.clear();
+  for (int k = 0; k < static_cast<int>(m_pairs.size()); ++k) {
+    const Pair& pair = m_pairs[k];
+    if (!(pair.weight > 0.0)) continue;
+    SweepRow& row = m_rows.emplace_back();
+    for (int j = 0; j < 4; ++j) {
+      row.local[j] = pair.local[j];
+      row.w[j] = pair.contact.w[j];
+      row.coefficient[j] = pair.share[j] / pair.weight;
+    }
+    row.normal = pair.contact.normal;
+    row.lower = pair.lower;
+    m_row_pair.push_back(k);
+  }
   double thinnest = 1e300;
   for (const Pair& pair : m_pairs) thinnest = std::min(thinnest, pair.thickness);
   for (int iteration = 0; iteration < kIterations; ++iteration) {
-    if (sweep(m_q, &m_base, false, params) <= kConverged * thinnest) break;
+    if (sweep(m_q, &m_base, m_start, false, params) <= kConverged * thinnest) break;
   }
   // Velocities follow the positions' changes, v += (x - x_before) / h. The corrections above
   // undo the motion that the step's start velocity and half its acceleration make (x - x0 =
@@ -126,8 +157,9 @@ std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
     const Ref r{member, m_slots[l] - m_offset[member]};
     m_velocity[l] = v(r) + (m_q[l] - m_start[l]) / h;
   }
+  m_velocity_start = m_velocity;
   for (int iteration = 0; iteration < kIterations; ++iteration) {
-    if (sweep(m_velocity, nullptr, true, params) <= kConverged * thinnest / h) break;
+    if (sweep(m_velocity, nullptr, m_velocity_start, true, params) <= kConverged * thinnest / h) break;
   }
   m_largest_move = 0.0;
   for (std::size_t l = 0; l < n; ++l) {
@@ -138,6 +170,7 @@ std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
     m_members[r.member].v->row(r.particle) = m_velocity[l].transpose().array();
     m_members[r.member].touched = true;
   }
+  for (std::size_t k = 0; k < m_rows.size(); ++k) m_pairs[m_row_pair[k]].normal_total = m_rows[k].normal_total;
   std::uint64_t acted = 0;
   for (const Pair& pair : m_pairs) {
     if (pair.normal_total > 0.0) {
@@ -237,6 +270,7 @@ void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothCont
   m_members = members.data();
   m_member_count = static_cast<int>(members.size());
   m_tests = m_node_tests = 0;
+  ++counters.contact_passes;
   find_pairs(params, skips);
   if (!m_pairs.empty()) {
     // Per-particle data, only for a step that has candidates.

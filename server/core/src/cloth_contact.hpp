@@ -1,11 +1,13 @@
 #pragma once
-// Contact between cloth surfaces, of a cloth with itself and between cloths, after every step.
+// Contact between cloth surfaces, of a cloth with itself and between cloths, after every contact
+// interval (frame.cpp: the steps in which features can close by at most half a lattice spacing).
 //
 // Features are the lattice's particles, triangles (cell (i, j) with a = (i, j), b = (i+1, j),
 // c = (i, j+1), d = (i+1, j+1) gives (a, b, d) and (a, d, c)) and edges (ab, ac, ad). A contact
 // is a point-triangle or an edge-edge pair of features that share no particle.
 //
-// The step has moved every particle from x0 (the state before it) to x1. Three stages follow,
+// The interval's steps have moved every particle from x0 (the state before them) to x1; below, "the
+// step" is the whole interval, of duration h, as the pass sees it. Three stages follow,
 // each over the candidate pairs that the broad phase (patch_tree.hpp) finds from the boxes swept
 // from x0 to x1:
 //  1. Response, a speculative contact per pair (Catto 2013, after Bridson, Fedkiw and Anderson
@@ -28,7 +30,11 @@
 //     x1, its normal turned to the side the features started on. When the response moved a
 //     particle by half a thickness or more, the pairs are found again from the new positions and
 //     those its moves brought close get a response too (kResponseRounds in all), so that one
-//     layer pushed away from another is not left inside a third.
+//     layer pushed away from another is not left inside a third. A particle that an obstacle
+//     pushed out at the interval's last step (ContactMember::held, with the obstacle's outward
+//     normal m) keeps m . (x - x_before) >= 0 and m . (v - v_before) >= 0 through the sweeps
+//     (projected after each change), so a stack on a floor is lifted from below rather than
+//     pressed into it, which the next step's obstacle contact would undo by squeezing it.
 //  2. Guarantee. Every candidate pair is certified never to touch as its particles move linearly
 //     from x0 to their final positions (certify_apart). By induction from an intersection-free
 //     state, a motion in which no point-triangle and no edge-edge pair touches leaves no two
@@ -85,6 +91,9 @@ struct ContactMember {
   Field3* v = nullptr;         // (n x 3) m/s; changed in place
   PatchTree* tree = nullptr;
   ContactStats* stats = nullptr;  // added to
+  // (particle, outward unit normal) of the particles an obstacle holds at x (its last contacts):
+  // the response does not push them into it.
+  const std::vector<std::pair<int, Vec3>>* held = nullptr;
   bool searches_self = false;     // this step: not a flat whole
   bool touched = false;           // out: some particle was moved
   bool failed = false;            // out: a contact could not be resolved
@@ -125,16 +134,26 @@ class ContactSolver {
   struct Pair {
     PairKind kind;
     Ref p[4];
-    Contact contact;                      // the response's frame, at x0
-    double thickness;                     // m
+    Contact contact;            // the response's frame, at x0
+    double thickness;           // m
+    double normal_total = 0.0;  // accumulated normal correction, m (> 0: the pair acted)
+    int local[4];               // the particles' places in the response's copies
+    double share[4];            // w_k / m_k, 1/kg
+    double weight;              // W = sum_k w_k^2 / m_k, 1/kg (0: no response)
+    double lower;               // the least n . sum_k w_k (x_k - x0_k), m
+  };
+  // An acting pair as the sweeps read it, packed (a pair's change c moves particle k by
+  // coefficient_k c = (share_k / W) c).
+  struct SweepRow {
+    int local[4];
+    double w[4];
+    double coefficient[4];                // 1/1: share_k / W
+    Vec3 normal;                          // unit
+    double lower;                         // m
     double normal_total = 0.0;            // accumulated normal correction, m
-    Vec3 tangent_total = Vec3::Zero();    // accumulated friction correction, m
     double impulse_total = 0.0;           // accumulated normal velocity change, m/s
+    Vec3 tangent_total = Vec3::Zero();    // accumulated friction correction, m
     Vec3 tangent_impulse = Vec3::Zero();  // accumulated friction velocity change, m/s
-    int local[4];                         // the particles' places in the response's copies
-    double share[4];                      // w_k / m_k, 1/kg
-    double weight;                        // W = sum_k w_k^2 / m_k, 1/kg (0: no response)
-    double lower;                         // the least n . sum_k w_k (x_k - x0_k), m
   };
 
   void find_pairs(const ClothContact& params, const Skips& skips);
@@ -148,7 +167,8 @@ class ContactSolver {
   std::uint64_t respond(double h, const ClothContact& params);
   int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
   void mark_uncertified();
-  double sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, bool velocities, const ClothContact& params);
+  double sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, const std::vector<Vec3>& held_from, bool velocities,
+               const ClothContact& params);
   Ref ref_of(int slot) const;
   Vec3 x0(Ref r) const { return m_members[r.member].x0->row(r.particle).transpose(); }
   Vec3 x(Ref r) const { return m_members[r.member].x->row(r.particle).transpose(); }
@@ -164,11 +184,15 @@ class ContactSolver {
   std::vector<char> m_pinned;          // per slot
   std::vector<double> m_inverse_mass;  // per member, 1/kg
   std::vector<Pair> m_pairs;
-  std::vector<int> m_active;  // the pairs the response sweeps
+  std::vector<SweepRow> m_rows;  // the pairs the response sweeps
+  std::vector<int> m_row_pair;   // per row, its pair
   // The response's compact copies of the pairs' particles.
   std::vector<int> m_local;                            // per slot, its local index (-1: none)
   std::vector<int> m_slots;                            // per local index, its slot
   std::vector<Vec3> m_q, m_base, m_start, m_velocity;  // x, x0, x before the response (m); v (m/s)
+  std::vector<Vec3> m_velocity_start;                  // v before the velocity sweeps (m/s)
+  std::vector<int> m_hold_of;                          // per local index, its hold's normal (-1: none)
+  std::vector<Vec3> m_hold_normal;                     // outward unit normals of the obstacles' holds
   std::vector<int> m_parent;                           // impact zones: union-find over slots (empty until needed)
   std::vector<int> m_zone_slots;                       // slots in some zone
   std::vector<char> m_zoned;                           // per slot: in some zone

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "world.hpp"
@@ -127,7 +128,9 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
     frames[k].capped = stepping.substeps == 0 && h > step_cap(group[k]->data) * (1.0 + 1e-12);
     frames[k].last_dt = h;
   }
+  ContactInterval interval = contact_interval(group);
   for (int s = 0; s < n && std::find(alive.begin(), alive.end(), 1) != alive.end(); ++s) {
+    open_contact_interval(group, alive, interval, s * h);
     for (std::size_t k = 0; k < group.size(); ++k) {
       if (!alive[k]) continue;
       ClothEntry& e = *group[k];
@@ -136,7 +139,7 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
       move_pins(e.data, h);
       ++frames[k].steps;
     }
-    finish_group_step(group, alive, h, (s + 1) * h);
+    finish_group_step(group, alive, h, (s + 1) * h, s + 1 == n, interval);
   }
 }
 
@@ -156,7 +159,9 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
   const auto any_alive = [&] { return std::find(alive.begin(), alive.end(), 1) != alive.end(); };
   double t = 0.0;
   int steps = 0;
+  ContactInterval interval = contact_interval(group);
   while (t < duration && any_alive()) {
+    open_contact_interval(group, alive, interval, t);
     if (steps == stepping.max_substeps) {
       for (std::size_t k = 0; k < n; ++k) {
         if (!alive[k]) continue;
@@ -214,39 +219,92 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
       // another member's smaller step).
       h[k] = std::min(cap[k], step < h[k] ? std::max(h_next[k], h[k]) : h_next[k]);
     }
-    finish_group_step(group, alive, step, t);
+    finish_group_step(group, alive, step, t, !(t < duration), interval);
   }
   for (std::size_t k = 0; k < n; ++k) group[k]->data.dopri_h = h[k];
 }
 
-// After a step of the group: each member's obstacle contacts and speed check, then the contacts
-// between the surfaces of the healthy members, then their speeds again where those changed.
+// Contact between cloth surfaces is resolved once per contact interval: a run of steps after
+// which the pass (cloth_contact.hpp) takes the positions at the interval's start as x0 and those
+// at its end as x1, and guarantees the motion between them as if each particle moved on a
+// straight line. The steps inside an interval are stages of that motion, like the stages of an
+// RK4 step: no frame, snapshot or check sees them. An interval ends with the frame, or when one
+// more step would take it past its budget T: the time in which, at the group's fastest speed
+// |v|max now and with gravity's |g| added to every relative acceleration, two features may close
+// by at most kContactReach lattice spacings s (the group's smallest):
+//   2 |v|max T + |g| T^2 = kContactReach s   =>   T = (sqrt(|v|max^2 + |g| kContactReach s) - |v|max) / |g|.
+// A resting or slow cloth so pays for one pass per frame, a falling one for a pass every few
+// steps, and a fast one (T below the step) for a pass after every step. The guarantee does not
+// rest on T: the certificate and the impact zones hold for any motion; T keeps the motion
+// between passes within the size of a feature, where the response's closest points, taken at
+// x0, still describe the contact, and where the swept boxes stay tight.
+namespace {
+constexpr double kContactReach = 0.5;  // lattice spacings
+}
+
+Simulation::World::ContactInterval Simulation::World::contact_interval(const std::vector<ClothEntry*>& group) const {
+  ContactInterval interval;
+  for (const ClothEntry* e : group) {
+    if (e->tree.empty()) continue;
+    interval.needed = interval.needed || e->data.model.self_collision || (cloth_contact.enabled && group.size() > 1);
+  }
+  return interval;
+}
+
+void Simulation::World::open_contact_interval(const std::vector<ClothEntry*>& group, const std::vector<char>& alive,
+                                              ContactInterval& interval, double t) {
+  if (!interval.needed || interval.open) return;
+  interval.open = true;
+  interval.start = t;
+  double speed2 = 0.0, gravity = 0.0, spacing = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    ClothEntry& e = *group[k];
+    if (!alive[k] || e.tree.empty()) continue;
+    e.contact_start = e.data.x;
+    if (!skips.contact_intervals) continue;
+    speed2 = std::max(speed2, e.data.v.square().rowwise().sum().maxCoeff());
+    gravity = std::max(gravity, e.data.model.forces.gravity.norm());
+    spacing = std::min({spacing, e.data.model.cell_u, e.data.model.cell_v});
+  }
+  if (!skips.contact_intervals) {
+    interval.budget = 0.0;  // a pass after every step
+    return;
+  }
+  const double speed = std::sqrt(speed2), reach = kContactReach * spacing;
+  interval.budget = gravity > 0.0 ? (std::sqrt(speed2 + gravity * reach) - speed) / gravity
+                    : speed > 0.0 ? reach / (2.0 * speed)
+                                  : std::numeric_limits<double>::infinity();
+}
+
+// After a step of the group: each member's obstacle contacts and speed check; then, if the
+// contact interval is due, the contacts between the surfaces of the healthy members over the
+// whole interval, and their speeds again where those changed.
 void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h,
-                                          double t_end) {
-  std::vector<detail::ContactMember>& members = contact_members;
-  members.clear();
-  bool self = false;
+                                          double t_end, bool frame_end, ContactInterval& interval) {
   for (std::size_t k = 0; k < group.size(); ++k) {
     if (!alive[k]) continue;
     ClothEntry& e = *group[k];
     resolve_obstacles(e, h, t_end);
-    if (!check_step(e, t_end)) {
-      alive[k] = 0;
-      continue;
-    }
-    if (e.tree.empty()) continue;
-    ClothData& d = e.data;
-    members.push_back({&d.model, &d.pins, &e.ws.x_out, &d.x, &d.v, &e.tree, &d.contact});
-    self = self || d.model.self_collision;
+    if (!check_step(e, t_end)) alive[k] = 0;
   }
-  if (!(self || (cloth_contact.enabled && members.size() > 1))) {
+  if (!interval.needed) {
     for (ClothEntry* e : group) e->tree.forget_end_cones();  // not refitted at this step's end
     return;
   }
+  if (!frame_end && (t_end - interval.start) + h <= interval.budget) return;  // the interval goes on
+  interval.open = false;
+  std::vector<detail::ContactMember>& members = contact_members;
+  members.clear();
   int particles = 0;
-  for (const detail::ContactMember& member : members) particles += member.model->particle_count();
-  contact_solver.resolve(members, cloth_contact, skips, h, particles >= min_parallel_particles ? executor : nullptr,
-                         counters);
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    ClothEntry& e = *group[k];
+    if (!alive[k] || e.tree.empty()) continue;
+    ClothData& d = e.data;
+    members.push_back({&d.model, &d.pins, &e.contact_start, &d.x, &d.v, &e.tree, &d.contact, &e.held});
+    particles += d.model.particle_count();
+  }
+  contact_solver.resolve(members, cloth_contact, skips, t_end - interval.start,
+                         particles >= min_parallel_particles ? executor : nullptr, counters);
   std::size_t m = 0;
   for (std::size_t k = 0; k < group.size(); ++k) {
     ClothEntry& e = *group[k];

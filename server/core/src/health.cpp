@@ -60,6 +60,7 @@ void Simulation::World::resolve_obstacles(ClothEntry& e, double h, double t_end)
   // state; otherwise they are noted here, after the contacts, band by band.
   const bool speeds_noted = e.ws.row_speeds_valid && !any_touch;
   e.ws.row_speeds_valid = false;
+  e.held.clear();
   if (!speeds_noted) {
     const detail::MutableFieldView v = detail::mutable_view(d.v);
     auto check_rows = [&](int t) {
@@ -67,6 +68,7 @@ void Simulation::World::resolve_obstacles(ClothEntry& e, double h, double t_end)
       BandResult& r = e.bands[t];
       r.tests = 0;
       r.contacts = 0;
+      r.held.clear();
       if (any_touch) resolve_contacts(e, h, r0, r1, r);
       for (int j = r0; j < r1; ++j) detail::note_row_speeds(e.spans, nx, v, j, e.ws);
     };
@@ -75,6 +77,7 @@ void Simulation::World::resolve_obstacles(ClothEntry& e, double h, double t_end)
     for (const BandResult& r : e.bands) {
       counters.collision_tests += r.tests;
       contacts += r.contacts;
+      e.held.insert(e.held.end(), r.held.begin(), r.held.end());
     }
     if (contacts > 0) e.ws.invalidate();  // the cached accelerations no longer match (x, v)
   }
@@ -134,6 +137,7 @@ void Simulation::World::resolve_contacts(ClothEntry& e, double h, int r0, int r1
             d.x.row(p) = x.transpose().array();
             d.v.row(p) = u.transpose().array();
             ++r.contacts;
+            r.held.emplace_back(p, hit->normal);
             moved = true;
           }
         }

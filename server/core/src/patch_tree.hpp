@@ -61,7 +61,7 @@ class PatchTree {
   bool stays_flat(const Field3& x0, const Field3& x1);
   // The state x1 of the last refit (and flatness test) is the next step's x0: nothing has moved
   // it since.
-  // Called once after each step.
+  // Called once after each contact pass (each contact interval).
   void keep_end_cones() {
     m_kept = true;
     ++m_step;

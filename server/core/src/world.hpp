@@ -24,6 +24,7 @@ namespace drape {
 struct BandResult {
   std::uint64_t tests = 0;  // particle-obstacle tests
   std::uint64_t contacts = 0;
+  std::vector<std::pair<int, Vec3>> held;  // (particle, outward unit normal) of each obstacle contact
   Aabb box;
   double strain = 0.0;      // largest structural strain of the band's rows (per frame)
   detail::SpringLoad load;  // largest spring load of the band's particles (per frame, auto step only)
@@ -56,6 +57,9 @@ struct ClothEntry {
   detail::FreeSpans spans;
   detail::Workspace ws;
   detail::PatchTree tree;  // the lattice's patches for contact between cloth surfaces
+  Field3 contact_start;    // (n x 3) positions at the start of the current contact interval, m
+  std::vector<std::pair<int, Vec3>> held;  // the particles the last step's obstacle contacts pushed
+                                           // out, with the outward unit normal, in particle order
   std::vector<BandResult> bands;
 };
 
@@ -123,9 +127,21 @@ struct Simulation::World {
   void advance_group(const std::vector<ClothEntry*>& group, double duration, std::vector<ClothFrame>& frames);
   void step_fixed_group(const std::vector<ClothEntry*>& group, double duration, std::vector<ClothFrame>& frames);
   void step_dopri5_group(const std::vector<ClothEntry*>& group, double duration, std::vector<ClothFrame>& frames);
-  // What follows a step of the whole group: obstacle contacts, the cloth contact pass and the
-  // speed check; members found diverged leave `alive`.
-  void finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h, double t_end);
+  // The steps of a group between two passes of contact between cloth surfaces (frame.cpp).
+  struct ContactInterval {
+    bool needed = false;  // some member's surface may touch itself or another member's
+    bool open = false;
+    double start = 0.0;   // s from the frame's start
+    double budget = 0.0;  // s, the longest it may last
+  };
+  ContactInterval contact_interval(const std::vector<ClothEntry*>& group) const;
+  void open_contact_interval(const std::vector<ClothEntry*>& group, const std::vector<char>& alive,
+                             ContactInterval& interval, double t);
+  // What follows a step of the whole group, which ends t_end s into the frame (at its end if
+  // frame_end): obstacle contacts, the speed check and, when the contact interval is due, the
+  // pass of contact between cloth surfaces; members found diverged leave `alive`.
+  void finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h, double t_end,
+                         bool frame_end, ContactInterval& interval);
   detail::StepContext context(ClothEntry& e);
   static void steer_pins(ClothEntry& e, double h);
   static void move_pins(ClothData& d, double h);

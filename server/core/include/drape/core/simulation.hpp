@@ -83,13 +83,18 @@ struct Skips {
                                  // are not searched for self-contact (they cannot fold onto themselves)
   bool distant_cloths = true;    // cloths that cannot meet in a frame step apart, and patches of two
                                  // cloths whose bounds miss are not searched further
+  bool contact_intervals = true;  // contact between cloth surfaces is resolved once per contact
+                                  // interval (the steps in which two features can close by at most
+                                  // half a lattice spacing), not after every step; the only skip
+                                  // besides sleeping that changes the result (within the thickness)
 };
 
 // Contact between cloth surfaces (see the README's contact model): each cloth's self-contact
 // (ClothSpec::self_collision) and, when enabled, contact between every two cloths, with Coulomb
 // friction between the layers. Cloths whose bounds, grown by how far they may move in a frame,
 // overlap step together (the same steps of the same size), so that contact between them is
-// resolved after every step.
+// resolved at the same times: at the end of every contact interval (Skips::contact_intervals)
+// and of every frame.
 struct ClothContact {
   bool enabled = true;             // contact between different cloths
   double static_friction = 0.3;    // mu_s >= 0: layers stick while the slip is within mu_s times the push
@@ -118,6 +123,7 @@ struct WorkCounters {
   std::uint64_t obstacles_culled = 0;      // obstacle-cloth pairs skipped by bounding boxes
   std::uint64_t sleeping_skips = 0;        // cloth-frames not stepped because asleep
   std::uint64_t rejected_steps = 0;        // dopri5 steps rejected by the error control
+  std::uint64_t contact_passes = 0;        // passes of contact between cloth surfaces (one per contact interval)
   std::uint64_t contact_node_tests = 0;    // box tests between patch-tree nodes (cloth contact's broad phase)
   std::uint64_t contact_tests = 0;         // feature box tests of cloth contact's narrow phase
   std::uint64_t contact_candidates = 0;    // feature pairs found near each other
