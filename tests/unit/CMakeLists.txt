@@ -10,6 +10,7 @@ add_executable(drape_core_tests
   test_health.cpp
   test_intersections.cpp
   test_measure.cpp
+  test_patch_tree.cpp
   test_skips.cpp
   test_stability.cpp
   test_statics.cpp
@@ -17,7 +18,7 @@ add_executable(drape_core_tests
   test_wind.cpp
 )
 target_link_libraries(drape_core_tests PRIVATE drape_runtime drape_intersections GTest::gtest GTest::gtest_main)
-# test_measure.cpp checks internal helpers of the core directly.
+# test_measure.cpp and test_patch_tree.cpp check internal parts of the core directly.
 target_include_directories(drape_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/core/src)
 drape_target_defaults(drape_core_tests)
 gtest_discover_tests(drape_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)

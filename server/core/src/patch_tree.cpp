@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace drape::detail {
 
@@ -125,6 +126,13 @@ NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
       sum += m_normals.back();
     }
   }
+  return cone_around(sum);
+}
+
+// The cone about the direction of `sum` that holds m_normals: its half-angle's cosine is the
+// smallest (n . axis) / |n|; a normal facing away from the axis (or a zero one) leaves the
+// cone unbounded.
+NormalCone PatchTree::cone_around(const Vec3& sum) const {
   const double length = sum.norm();
   if (!(length > 0.0) || !std::isfinite(length)) return NormalCone::unbounded();
   const Vec3 axis = sum / length;
@@ -135,6 +143,31 @@ NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
     min_cos2 = std::min(min_cos2, along * along / n.squaredNorm());
   }
   return {axis, std::sqrt(min_cos2), std::sqrt(1.0 - min_cos2)};
+}
+
+// The cone of the triangles' mixed normals over the motion x(t) = (1 - t) x0 + t x1 (see
+// PatchTree::Node::cone): with the edges e1(t), e2(t) of a triangle linear in t, its normal is
+//   e1(t) x e2(t) = (1 - t)^2 (e1_0 x e2_0) + 2 t (1 - t) M + t^2 (e1_1 x e2_1),
+//   M = (e1_0 x e2_1 + e1_1 x e2_0) / 2,
+// a combination with non-negative weights of the normals at both ends and M, so a convex cone
+// that holds all three holds it at every t. M is taken here without its 1/2 (a cone ignores
+// the length).
+NormalCone PatchTree::mixed_cone_of(const Node& leaf, const Field3& x0, const Field3& x1) {
+  m_normals.clear();
+  Vec3 sum = Vec3::Zero();
+  for (int j = leaf.cj0; j < leaf.cj1; ++j) {
+    for (int i = leaf.ci0; i < leaf.ci1; ++i) {
+      const int a = j * m_nx + i, b = a + 1, c = a + m_nx, d = c + 1;
+      const auto edge = [](const Field3& x, int from, int to) { return Vec3((x.row(to) - x.row(from)).transpose()); };
+      const Vec3 ab0 = edge(x0, a, b), ad0 = edge(x0, a, d), ac0 = edge(x0, a, c);
+      const Vec3 ab1 = edge(x1, a, b), ad1 = edge(x1, a, d), ac1 = edge(x1, a, c);
+      m_normals.push_back(ab0.cross(ad1) + ab1.cross(ad0));  // of (a, b, d)
+      sum += m_normals.back();
+      m_normals.push_back(ad0.cross(ac1) + ad1.cross(ac0));  // of (a, d, c)
+      sum += m_normals.back();
+    }
+  }
+  return cone_around(sum);
 }
 
 // Whether every triangle's normal n (as in cone_of) makes an angle below acos(kFlatCos) with the
@@ -161,6 +194,49 @@ bool PatchTree::within(const Field3& x, const Vec3& axis) const {
       // (b - a) x (d - a) and (d - a) x (c - a)
       const double n1x = by * dz - bz * dy, n1y = bz * dx - bx * dz, n1z = bx * dy - by * dx;
       const double n2x = dy * cz - dz * cy, n2y = dz * cx - dx * cz, n2z = dx * cy - dy * cx;
+      const double along1 = n1x * ax + n1y * ay + n1z * az, along2 = n2x * ax + n2y * ay + n2z * az;
+      const double l1 = n1x * n1x + n1y * n1y + n1z * n1z, l2 = n2x * n2x + n2y * n2y + n2z * n2z;
+      outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2) ? 0 : 1;
+    }
+  }
+  return outside == 0;
+}
+
+// Whether every triangle's mixed normal over the motion from x0 to x1 (see mixed_cone_of) lies
+// within kFlatCos of the unit axis, tested as in within(), row by row so that the loop
+// vectorises: with p, q the edges ab, ad (or ad, ac) at x0 and P, Q at x1, the mixed normal is
+// p x Q + P x q.
+bool PatchTree::within_mixed(const Field3& x0, const Field3& x1, const Vec3& axis) const {
+  const double ax = axis.x(), ay = axis.y(), az = axis.z();
+  const double c2 = kFlatCos * kFlatCos;
+  long outside = 0;
+  // Rows j and j + 1 of coordinate k of x, as pointers.
+  const auto rows = [&](const Field3& x, int k, int j) {
+    const double* r = x.col(k).data() + static_cast<long>(j) * m_nx;
+    return std::pair{r, r + m_nx};
+  };
+  for (int j = 0; j + 1 < m_ny; ++j) {
+    const auto [x0a, x0c] = rows(x0, 0, j);
+    const auto [y0a, y0c] = rows(x0, 1, j);
+    const auto [z0a, z0c] = rows(x0, 2, j);
+    const auto [x1a, x1c] = rows(x1, 0, j);
+    const auto [y1a, y1c] = rows(x1, 1, j);
+    const auto [z1a, z1c] = rows(x1, 2, j);
+    for (int i = 0; i + 1 < m_nx; ++i) {
+      // b - a, d - a, c - a at both ends (a = (i, j), b = (i+1, j), c = (i, j+1), d = (i+1, j+1)).
+      const double bx0 = x0a[i + 1] - x0a[i], by0 = y0a[i + 1] - y0a[i], bz0 = z0a[i + 1] - z0a[i];
+      const double dx0 = x0c[i + 1] - x0a[i], dy0 = y0c[i + 1] - y0a[i], dz0 = z0c[i + 1] - z0a[i];
+      const double cx0 = x0c[i] - x0a[i], cy0 = y0c[i] - y0a[i], cz0 = z0c[i] - z0a[i];
+      const double bx1 = x1a[i + 1] - x1a[i], by1 = y1a[i + 1] - y1a[i], bz1 = z1a[i + 1] - z1a[i];
+      const double dx1 = x1c[i + 1] - x1a[i], dy1 = y1c[i + 1] - y1a[i], dz1 = z1c[i + 1] - z1a[i];
+      const double cx1 = x1c[i] - x1a[i], cy1 = y1c[i] - y1a[i], cz1 = z1c[i] - z1a[i];
+      // (a, b, d): (b0 - a0) x (d1 - a1) + (b1 - a1) x (d0 - a0); (a, d, c): (d0 - a0) x (c1 - a1) + (d1 - a1) x (c0 - a0)
+      const double n1x = (by0 * dz1 - bz0 * dy1) + (by1 * dz0 - bz1 * dy0);
+      const double n1y = (bz0 * dx1 - bx0 * dz1) + (bz1 * dx0 - bx1 * dz0);
+      const double n1z = (bx0 * dy1 - by0 * dx1) + (bx1 * dy0 - by1 * dx0);
+      const double n2x = (dy0 * cz1 - dz0 * cy1) + (dy1 * cz0 - dz1 * cy0);
+      const double n2y = (dz0 * cx1 - dx0 * cz1) + (dz1 * cx0 - dx1 * cz0);
+      const double n2z = (dx0 * cy1 - dy0 * cx1) + (dx1 * cy0 - dy1 * cx0);
       const double along1 = n1x * ax + n1y * ay + n1z * az, along2 = n2x * ax + n2y * ay + n2z * az;
       const double l1 = n1x * n1x + n1y * n1y + n1z * n1z, l2 = n2x * n2x + n2y * n2y + n2z * n2z;
       outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2) ? 0 : 1;
@@ -200,7 +276,7 @@ bool PatchTree::stays_flat(const Field3& x0, const Field3& x1) {
   }
   m_end_flat = start && within(x1, m_flat_axis);
   m_flat_step = m_step;
-  return m_end_flat;
+  return m_end_flat && within_mixed(x0, x1, m_flat_axis);
 }
 
 void PatchTree::refit(const Field3& x0, const Field3& x1, double margin) {
@@ -210,7 +286,7 @@ void PatchTree::refit(const Field3& x0, const Field3& x1, double margin) {
     refit_box(leaf, x0, x1, margin);
     const NormalCone start = starts_known ? m_end_cones[l] : cone_of(leaf, x0);
     m_end_cones[l] = cone_of(leaf, x1);
-    leaf.cone = merge(start, m_end_cones[l]);
+    leaf.cone = merge(merge(start, m_end_cones[l]), mixed_cone_of(leaf, x0, x1));
   }
   m_cones_step = m_step;
   // Parents come before their children: fold the leaves' boxes and cones up in reverse.

@@ -7,7 +7,10 @@
 // that every node is a rectangle of cells and any two children of a node touch (share an edge or
 // a corner). Each node keeps
 //  - the box swept by its particles over the step (from x0 to x1), grown by a margin, and
-//  - a normal cone: an axis and a half-angle that bound the normals of its cells' triangles.
+//  - a normal cone: an axis and a half-angle that bound the normals of its cells' triangles at
+//    every time of the step, as its particles move on straight lines from x0 to x1 (a triangle's
+//    normal is then a quadratic in time whose Bernstein coefficients are the normals at both
+//    ends and a mixed one, all three in the cone; see mixed_cone_of).
 // A connected surface whose normals all lie within a cone of half-angle below 90 degrees cannot
 // fold onto itself (Volino and Magnenat-Thalmann 1994: it projects one to one onto the plane
 // normal to the axis, as long as its boundary does, which a lattice patch's does unless it is
@@ -44,7 +47,7 @@ class PatchTree {
     int child[4] = {-1, -1, -1, -1};
     int children = 0;
     Aabb box;
-    NormalCone cone;  // of its triangles at both ends of the step
+    NormalCone cone;  // of its triangles' normals at every time of the step (mixed_cone_of)
   };
 
   // For a lattice of nx x ny particles (no tree for a chain, which has no surface).
@@ -54,7 +57,8 @@ class PatchTree {
   // cones of the cells in both. The cones of x0 are those of the last refit's x1 when that was
   // the same state (keep_end_cones), computed afresh otherwise.
   void refit(const Field3& x0, const Field3& x1, double margin);
-  // True if every triangle's normal, in x0 and in x1, lies within kFlatCos of one axis: then the
+  // True if every triangle's normal, in x0, in x1 and mixed between them (so at every time of the
+  // step), lies within kFlatCos of one axis: then the
   // whole cloth is one flat node, and nothing else need be refitted for its self-contact. One
   // vectorised pass over the cells of x1 per step, the verdict on x0 being the last step's on
   // its x1 when that is the same state (keep_end_cones).
@@ -82,11 +86,14 @@ class PatchTree {
   int add(int ci0, int ci1, int cj0, int cj1);  // the subtree of a rectangle of leaves
   void refit_box(Node& leaf, const Field3& x0, const Field3& x1, double margin) const;
   NormalCone cone_of(const Node& leaf, const Field3& x);
+  NormalCone mixed_cone_of(const Node& leaf, const Field3& x0, const Field3& x1);
+  NormalCone cone_around(const Vec3& sum) const;  // of m_normals
   std::vector<Node> m_nodes;            // parents before their children
   std::vector<int> m_leaves;            // node index of each leaf
   std::vector<NormalCone> m_end_cones;  // per leaf, the cone of the last refit's x1
   std::vector<Vec3> m_normals;          // scratch: one leaf's cell normals
   bool within(const Field3& x, const Vec3& axis) const;
+  bool within_mixed(const Field3& x0, const Field3& x1, const Vec3& axis) const;
   Vec3 mean_normal(const Field3& x) const;
   // What the last step left: whether its end state is this step's start (m_kept), and at which
   // step the leaf cones and the flatness verdict were last taken at a step's end.
