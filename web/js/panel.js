@@ -54,7 +54,7 @@ export class Panel {
     cloth.add(p, 'gravity', -30, 30).name('gravity y (m/s²)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), gravity: [0, v, 0] }));
     cloth.add(p, 'damping', 0, 1).name('global damping (N·s/m)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), damping: v }));
     cloth.add(p, 'pins', PIN_PRESETS).name('pins').onChange((preset) => this.send('pin', { cloth: p.cloth, preset }));
-    cloth.add(p, 'thickness_mm', 0.1, 50).name('thickness (mm)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), thickness: v / 1000 }));
+    cloth.add(p, 'thickness_mm', 0.1, 50).decimals(2).name('thickness (mm)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), thickness: v / 1000 }));
     cloth.add(p, 'self_collision').name('self-collision').onChange((v) => this.send('set_params', { ...this.clothField(), self_collision: v }));
     cloth.add(p, 'reset').name('reset cloth');
 
