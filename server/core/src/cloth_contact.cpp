@@ -170,10 +170,10 @@ std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
     m_members[r.member].v->row(r.particle) = m_velocity[l].transpose().array();
     m_members[r.member].touched = true;
   }
-  for (std::size_t k = 0; k < m_rows.size(); ++k) m_pairs[m_row_pair[k]].normal_total = m_rows[k].normal_total;
   std::uint64_t acted = 0;
-  for (const Pair& pair : m_pairs) {
-    if (pair.normal_total > 0.0) {
+  for (std::size_t k = 0; k < m_rows.size(); ++k) {
+    if (m_rows[k].normal_total > 0.0) {
+      const Pair& pair = m_pairs[m_row_pair[k]];
       ++acted;
       ++m_members[pair.p[0].member].stats->contacts;
       if (pair.p[3].member != pair.p[0].member) ++m_members[pair.p[3].member].stats->contacts;

@@ -134,13 +134,12 @@ class ContactSolver {
   struct Pair {
     PairKind kind;
     Ref p[4];
-    Contact contact;            // the response's frame, at x0
-    double thickness;           // m
-    double normal_total = 0.0;  // accumulated normal correction, m (> 0: the pair acted)
-    int local[4];               // the particles' places in the response's copies
-    double share[4];            // w_k / m_k, 1/kg
-    double weight;              // W = sum_k w_k^2 / m_k, 1/kg (0: no response)
-    double lower;               // the least n . sum_k w_k (x_k - x0_k), m
+    Contact contact;   // the response's frame, at x0
+    double thickness;  // m
+    int local[4];      // the particles' places in the response's copies
+    double share[4];   // w_k / m_k, 1/kg
+    double weight;     // W = sum_k w_k^2 / m_k, 1/kg (0: no response)
+    double lower;      // the least n . sum_k w_k (x_k - x0_k), m
   };
   // An acting pair as the sweeps read it, packed (a pair's change c moves particle k by
   // coefficient_k c = (share_k / W) c).
@@ -150,7 +149,7 @@ class ContactSolver {
     double coefficient[4];                // 1/1: share_k / W
     Vec3 normal;                          // unit
     double lower;                         // m
-    double normal_total = 0.0;            // accumulated normal correction, m
+    double normal_total = 0.0;            // accumulated normal correction, m (> 0: the pair acted)
     double impulse_total = 0.0;           // accumulated normal velocity change, m/s
     Vec3 tangent_total = Vec3::Zero();    // accumulated friction correction, m
     Vec3 tangent_impulse = Vec3::Zero();  // accumulated friction velocity change, m/s

@@ -170,43 +170,12 @@ NormalCone PatchTree::mixed_cone_of(const Node& leaf, const Field3& x0, const Fi
   return cone_around(sum);
 }
 
-// Whether every triangle's normal n (as in cone_of) makes an angle below acos(kFlatCos) with the
-// unit axis, n . axis > kFlatCos |n|, tested as n . axis > 0 and (n . axis)^2 > kFlatCos^2 |n|^2
-// without a root or a division, row by row so that the loop vectorises.
-bool PatchTree::within(const Field3& x, const Vec3& axis) const {
-  const double* px = x.col(0).data();
-  const double* py = x.col(1).data();
-  const double* pz = x.col(2).data();
-  const double ax = axis.x(), ay = axis.y(), az = axis.z();
-  const double c2 = kFlatCos * kFlatCos;
-  long outside = 0;
-  for (int j = 0; j + 1 < m_ny; ++j) {
-    const double* x0 = px + static_cast<long>(j) * m_nx;
-    const double* y0 = py + static_cast<long>(j) * m_nx;
-    const double* z0 = pz + static_cast<long>(j) * m_nx;
-    const double* x1 = x0 + m_nx;
-    const double* y1 = y0 + m_nx;
-    const double* z1 = z0 + m_nx;
-    for (int i = 0; i + 1 < m_nx; ++i) {
-      const double bx = x0[i + 1] - x0[i], by = y0[i + 1] - y0[i], bz = z0[i + 1] - z0[i];  // b - a
-      const double dx = x1[i + 1] - x0[i], dy = y1[i + 1] - y0[i], dz = z1[i + 1] - z0[i];  // d - a
-      const double cx = x1[i] - x0[i], cy = y1[i] - y0[i], cz = z1[i] - z0[i];              // c - a
-      // (b - a) x (d - a) and (d - a) x (c - a)
-      const double n1x = by * dz - bz * dy, n1y = bz * dx - bx * dz, n1z = bx * dy - by * dx;
-      const double n2x = dy * cz - dz * cy, n2y = dz * cx - dx * cz, n2z = dx * cy - dy * cx;
-      const double along1 = n1x * ax + n1y * ay + n1z * az, along2 = n2x * ax + n2y * ay + n2z * az;
-      const double l1 = n1x * n1x + n1y * n1y + n1z * n1z, l2 = n2x * n2x + n2y * n2y + n2z * n2z;
-      outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2) ? 0 : 1;
-    }
-  }
-  return outside == 0;
-}
-
-// Whether every triangle's mixed normal over the motion from x0 to x1 (see mixed_cone_of) lies
-// within kFlatCos of the unit axis, tested as in within(), row by row so that the loop
-// vectorises: with p, q the edges ab, ad (or ad, ac) at x0 and P, Q at x1, the mixed normal is
-// p x Q + P x q.
-bool PatchTree::within_mixed(const Field3& x0, const Field3& x1, const Vec3& axis) const {
+// Whether every triangle's mixed normal n over the motion from x0 to x1 (see mixed_cone_of; with
+// x0 = x1, twice its normal there) makes an angle below acos(kFlatCos) with the unit axis,
+// n . axis > kFlatCos |n|, tested as n . axis > 0 and (n . axis)^2 > kFlatCos^2 |n|^2 without a
+// root or a division, row by row so that the loop vectorises: with p, q the edges ab, ad (or
+// ad, ac) at x0 and P, Q at x1, the mixed normal is p x Q + P x q.
+bool PatchTree::within(const Field3& x0, const Field3& x1, const Vec3& axis) const {
   const double ax = axis.x(), ay = axis.y(), az = axis.z();
   const double c2 = kFlatCos * kFlatCos;
   long outside = 0;
@@ -265,18 +234,18 @@ bool PatchTree::stays_flat(const Field3& x0, const Field3& x1) {
   if (empty()) return true;
   bool start = m_kept && m_flat_step == m_step - 1 && m_end_flat;
   if (!start) {
-    start = within(x0, m_flat_axis);
+    start = within(x0, x0, m_flat_axis);
     if (!start) {  // a second try about the mean normal of x0
       const Vec3 axis = mean_normal(x0);
       if (axis != Vec3::Zero()) {
         m_flat_axis = axis;
-        start = within(x0, m_flat_axis);
+        start = within(x0, x0, m_flat_axis);
       }
     }
   }
-  m_end_flat = start && within(x1, m_flat_axis);
+  m_end_flat = start && within(x1, x1, m_flat_axis);
   m_flat_step = m_step;
-  return m_end_flat && within_mixed(x0, x1, m_flat_axis);
+  return m_end_flat && within(x0, x1, m_flat_axis);
 }
 
 void PatchTree::refit(const Field3& x0, const Field3& x1, double margin) {

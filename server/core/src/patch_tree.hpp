@@ -92,8 +92,7 @@ class PatchTree {
   std::vector<int> m_leaves;            // node index of each leaf
   std::vector<NormalCone> m_end_cones;  // per leaf, the cone of the last refit's x1
   std::vector<Vec3> m_normals;          // scratch: one leaf's cell normals
-  bool within(const Field3& x, const Vec3& axis) const;
-  bool within_mixed(const Field3& x0, const Field3& x1, const Vec3& axis) const;
+  bool within(const Field3& x0, const Field3& x1, const Vec3& axis) const;
   Vec3 mean_normal(const Field3& x) const;
   // What the last step left: whether its end state is this step's start (m_kept), and at which
   // step the leaf cones and the flatness verdict were last taken at a step's end.
