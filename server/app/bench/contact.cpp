@@ -156,9 +156,9 @@ SuiteResult contact_suite(const BenchOptions& o) {
                                        {"stack", {12}, 1.5},
                                        {"twist", {12}, 1.5},
                                        {"spin", {16}, 1.0}}
-              : std::vector<SceneCase>{{"hanging", {64, 128}, 1.0},
-                                       {"fold", {64, 128}, 2.0},
-                                       {"stack", {32, 64}, 2.0},
+              : std::vector<SceneCase>{{"hanging", {64, 128, 256}, 1.0},
+                                       {"fold", {64, 128, 256}, 2.0},
+                                       {"stack", {64, 128}, 2.0},
                                        {"twist", {64, 128}, 4.2},
                                        {"spin", {40, 80}, 2.0}};
   Table table("contact",

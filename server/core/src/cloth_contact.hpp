@@ -99,6 +99,13 @@ struct ContactMember {
   bool failed = false;            // out: a contact could not be resolved
 };
 
+// A particle's positions at the step's start and end, side by side: the fields are n x 3 and
+// column-major, with a particle's coordinates n apart, and the narrow phase reads a candidate's
+// four particles at both ends, thousands of times per leaf pair.
+struct Swept {
+  Vec3 from, to;  // x0, x1 (m)
+};
+
 // The features a leaf patch owns: every particle, triangle and edge belongs to exactly one leaf,
 // so each pair of features is found once. A leaf owns the cells of its rectangle, the particles
 // at their (i, j) corners (and those of the lattice's last row and column), and the edges ab, ac,
@@ -109,7 +116,7 @@ struct Feature {
 };
 struct LeafFeatures {
   std::vector<Feature> points, triangles, edges;
-  void gather(const PatchTree& tree, int node, const Field3& x0, const Field3& x1, double margin);
+  void gather(const PatchTree& tree, int node, const std::vector<Swept>& swept, double margin);
 };
 
 // Two leaves whose boxes overlap (or one leaf with itself): members ma and mb, nodes a and b.
@@ -159,6 +166,7 @@ class ContactSolver {
   void self_pairs(int member, int node, const Skips& skips);
   void touching_pairs(int member, int a, int b, const Skips& skips);
   void distant_pairs(int ma, int a, int mb, int b, const Skips& skips);
+  void pack_swept();
   void narrow_phase();
   // The candidates of one leaf pair, appended to out; returns the feature box tests made.
   std::uint64_t leaf_pair_candidates(const LeafPair& leaves, std::vector<Pair>& out) const;
@@ -203,6 +211,7 @@ class ContactSolver {
     long search = -1;
   };
   std::vector<std::vector<CachedFeatures>> m_features;
+  std::vector<std::vector<Swept>> m_swept;  // per member and particle, as of this search
   long m_search = 0;
   Executor* m_executor = nullptr;
   std::vector<LeafPair> m_leaf_pairs;  // this search's, in the traversal's order

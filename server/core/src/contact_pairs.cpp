@@ -42,7 +42,7 @@ void near(const std::vector<Feature>& from, const Aabb& box, Near& out) {
 
 }  // namespace
 
-void LeafFeatures::gather(const PatchTree& tree, int node, const Field3& x0, const Field3& x1, double margin) {
+void LeafFeatures::gather(const PatchTree& tree, int node, const std::vector<Swept>& swept, double margin) {
   points.clear();
   triangles.clear();
   edges.clear();
@@ -51,10 +51,8 @@ void LeafFeatures::gather(const PatchTree& tree, int node, const Field3& x0, con
   const auto box_of = [&](std::initializer_list<int> ps) {
     Aabb b;
     for (int p : ps) {
-      for (int c = 0; c < 3; ++c) {
-        b.lo[c] = std::min(b.lo[c], std::min(x0(p, c), x1(p, c)));
-        b.hi[c] = std::max(b.hi[c], std::max(x0(p, c), x1(p, c)));
-      }
+      b.lo = b.lo.cwiseMin(swept[p].from).cwiseMin(swept[p].to);
+      b.hi = b.hi.cwiseMax(swept[p].from).cwiseMax(swept[p].to);
     }
     b.lo.array() -= margin;
     b.hi.array() += margin;
@@ -166,6 +164,29 @@ void ContactSolver::distant_pairs(int ma, int a, int mb, int b, const Skips& ski
   }
 }
 
+// The positions of every member that some leaf pair involves, packed for the narrow phase, in
+// parallel over fixed blocks of particles.
+void ContactSolver::pack_swept() {
+  constexpr int kBlock = 4096;  // particles per task
+  if (m_swept.size() < static_cast<std::size_t>(m_member_count)) m_swept.resize(m_member_count);
+  std::vector<char> involved(m_member_count, 0);
+  for (const LeafPair& lp : m_leaf_pairs) involved[lp.ma] = involved[lp.mb] = 1;
+  for (int k = 0; k < m_member_count; ++k) {
+    if (!involved[k]) continue;
+    const Field3& x0 = *m_members[k].x0;
+    const Field3& x1 = *m_members[k].x;
+    std::vector<Swept>& swept = m_swept[k];
+    const int n = static_cast<int>(x0.rows());
+    swept.resize(n);
+    auto pack = [&](int t) {
+      for (int p = t * kBlock; p < std::min(n, (t + 1) * kBlock); ++p) {
+        swept[p] = {x0.row(p).transpose(), x1.row(p).transpose()};
+      }
+    };
+    parallel_for(m_executor, (n + kBlock - 1) / kBlock, pack);
+  }
+}
+
 // Each leaf's features are gathered once per search (in parallel over the leaves), then the leaf
 // pairs are tested in chunks of kLeafPairsPerTask, each chunk's candidates kept in its own list
 // and the lists joined in the chunks' order.
@@ -174,6 +195,8 @@ void ContactSolver::narrow_phase() {
   for (int k = 0; k < m_member_count; ++k) {
     if (m_features[k].size() < m_members[k].tree->node_count()) m_features[k].resize(m_members[k].tree->node_count());
   }
+  if (m_leaf_pairs.empty()) return;
+  pack_swept();
   m_to_gather.clear();
   for (const LeafPair& lp : m_leaf_pairs) {
     for (const auto& [member, node] : {std::pair{lp.ma, lp.a}, std::pair{lp.mb, lp.b}}) {
@@ -189,7 +212,7 @@ void ContactSolver::narrow_phase() {
     for (std::size_t k = static_cast<std::size_t>(t) * kLeafPairsPerTask; k < end; ++k) {
       const auto [member, node] = m_to_gather[k];
       const ContactMember& m = m_members[member];
-      m_features[member][node].features.gather(*m.tree, node, *m.x0, *m.x, 0.5 * m.model->thickness);
+      m_features[member][node].features.gather(*m.tree, node, m_swept[member], 0.5 * m.model->thickness);
     }
   };
   parallel_for(m_executor, gather_tasks, gather);
@@ -313,8 +336,9 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
   std::array<Vec3, 4> at, end, motion, middle;
   Vec3 mean = Vec3::Zero();
   for (int k = 0; k < 4; ++k) {
-    at[k] = x0(p[k]);
-    end[k] = x(p[k]);
+    const Swept& swept = m_swept[p[k].member][p[k].particle];
+    at[k] = swept.from;
+    end[k] = swept.to;
     middle[k] = 0.5 * (at[k] + end[k]);
     motion[k] = end[k] - at[k];
     mean += 0.25 * motion[k];
