@@ -199,6 +199,7 @@ int run_simulation(const RunOptions& o) {
                         {"contacts", work.contacts},
                         {"fallbacks", work.contact_fallbacks},
                         {"passes", work.contact_passes},
+                        {"seconds", work.contact_seconds},
                         {"steps", work.steps}};
   summary["cloths"] = json::array();
   for (ClothId id : sim.cloth_ids()) {

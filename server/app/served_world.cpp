@@ -49,7 +49,9 @@ long lattice_particles(const ClothSpec& spec) {
 
 }  // namespace
 
-ServedWorld::ServedWorld(WorldLimits limits) : m_limits(std::move(limits)), m_sim(std::make_unique<Simulation>()) {}
+ServedWorld::ServedWorld(WorldLimits limits) : m_limits(std::move(limits)), m_sim(std::make_unique<Simulation>()) {
+  m_sim->set_clock(&m_clock);
+}
 
 // --- scenes ---
 
@@ -96,6 +98,7 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
   sleep.enabled = scene.value("sleep", true);
   sim->set_sleep(sleep);
   sim->set_executor(m_executor);
+  sim->set_clock(&m_clock);
   m_sim = std::move(sim);
   m_labels = std::move(labels);
   m_scene_name = scene.value("name", name);

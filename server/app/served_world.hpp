@@ -13,6 +13,7 @@
 
 #include "drape/core/simulation.hpp"
 #include "message_check.hpp"
+#include "steady_clock.hpp"
 #include "world_json.hpp"
 
 namespace drape {
@@ -118,6 +119,7 @@ class ServedWorld {
 
   WorldLimits m_limits;
   Executor* m_executor = nullptr;
+  SteadyClock m_clock;  // times the contact passes of every simulation this world makes
   std::unique_ptr<Simulation> m_sim;
   std::map<ClothId, protocol::ClothLabel> m_labels;
   std::string m_scene_name;

@@ -295,7 +295,8 @@ void SimService::publish_stats(Clock::time_point now) {
           {{"candidates", contact.candidates},
            {"contacts", contact.contacts},
            {"fallbacks", contact.fallbacks},
-           {"failures", contact.failures}}}});
+           {"failures", contact.failures},
+           {"ms", 1e3 * contact.seconds}}}});
   }
   net::Audience audience;
   {

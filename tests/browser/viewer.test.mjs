@@ -70,6 +70,14 @@ test('the page draws the cloth from the server\'s frames', async () => {
   assert.equal(state.cloths[0].nx, 64);
   const pixels = await clothPixels();
   assert.ok(pixels.count > 2000, `the cloth should cover many pixels, got ${pixels.count}`);
+  // The status shows the latest stats' contact figures (read together, between two messages): a
+  // hanging cloth never touches itself.
+  const row = await waitFor(page, () => window.drape.latestStats && {
+    text: document.getElementById('contact').textContent,
+    contact: window.drape.latestStats.cloths[0].contact,
+  }, null, 'the contact row');
+  assert.equal(row.contact.contacts, 0);
+  assert.equal(row.text, `0 contacts, ${row.contact.ms.toFixed(1)} ms`);
   await screenshot('1-cloth');
 });
 

@@ -318,6 +318,22 @@ TEST_F(Server, SnapshotRestoreAndScenes) {
   refused(*c, {{"type", "load_scene"}, {"name", "../scenes/nail"}}, "unknown_scene");
 }
 
+// The stats report per cloth its contacts and the time its contact passes took: the fold scene's
+// cloth folds onto itself within its first second.
+TEST_F(Server, StatsReportEachClothsContactsAndTheirTime) {
+  start();
+  auto c = connect();
+  ok(*c, {{"type", "load_scene"}, {"name", "fold"}});
+  const auto stats = c->wait_json("stats", milliseconds(60000), [](const json& s) {
+    return s["cloths"].size() == 1 && s["cloths"][0]["contact"]["contacts"].get<long>() > 0;
+  });
+  ASSERT_TRUE(stats) << "no contact within a minute";
+  const json& contact = (*stats)["cloths"][0]["contact"];
+  EXPECT_GE(contact["candidates"].get<long>(), contact["contacts"].get<long>());
+  EXPECT_EQ(contact["failures"], 0);
+  EXPECT_GT(contact["ms"].get<double>(), 0.0);
+}
+
 TEST_F(Server, BadInputGetsAnErrorAndChangesNothing) {
   start(hanging_scene(), with_limits(64, 100000));
   auto c = connect();

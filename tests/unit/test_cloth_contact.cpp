@@ -207,6 +207,38 @@ TEST(ClothContact, AFallingLayerTakesAPassPerHalfSpacingOfApproach) {
   EXPECT_GE(closest, 0.5);
 }
 
+// A clock that advances by one millisecond each time it is read.
+class TickingClock final : public Clock {
+ public:
+  double seconds() const override { return 1e-3 * static_cast<double>(++m_reads); }
+
+ private:
+  mutable long m_reads = 0;
+};
+
+// The contact passes are timed by the clock the application passes (two reads a pass, so one
+// tick each here), their time shared between the two layers by their particles (equal), and
+// nothing else changes: the same bits as without a clock.
+TEST(ClothContact, ContactPassesAreTimedByTheGivenClockAndChangeNothing) {
+  TickingClock clock;
+  Layers timed(true, 2.0), untimed(true, 2.0);
+  timed.sim.set_clock(&clock);
+  const auto [passes, steps] = timed.advance(3);
+  untimed.advance(3);
+  EXPECT_DOUBLE_EQ(timed.sim.counters().contact_seconds, 1e-3 * static_cast<double>(passes));
+  EXPECT_EQ(untimed.sim.counters().contact_seconds, 0.0);
+  EXPECT_EQ(untimed.sim.contact_stats(untimed.upper).seconds, 0.0);
+  // The last frame's passes, half to each layer.
+  const double last_frame = timed.sim.contact_stats(timed.lower).seconds;
+  EXPECT_GT(last_frame, 0.0);
+  EXPECT_DOUBLE_EQ(timed.sim.contact_stats(timed.upper).seconds, last_frame);
+  EXPECT_LE(2.0 * last_frame, timed.sim.counters().contact_seconds);
+  for (ClothId id : {timed.lower, timed.upper}) {
+    EXPECT_TRUE((timed.sim.positions(id) == untimed.sim.positions(id)).all());
+    EXPECT_TRUE((timed.sim.velocities(id) == untimed.sim.velocities(id)).all());
+  }
+}
+
 // The response does not press a layer into the ground it lies on: held particles keep their
 // height, and the upper layer is lifted instead (the lower cloth stays on the plane y = 0).
 TEST(ClothContact, LayersOnTheGroundAreLiftedFromBelowNotPressedIntoIt) {

@@ -33,6 +33,7 @@ export class Status {
     this.el('step-ms').textContent = `${s.step_ms.toFixed(2)} ms per frame`;
     this.el('substeps').textContent = cloth ? `${cloth.substeps} (dt ${cloth.dt.toExponential(2)} s)` : '–';
     this.el('stable-dt').textContent = cloth ? `${cloth.stable_dt.toExponential(2)} s` : '–';
+    this.el('contact').textContent = contactText(s.cloths);
     this.el('particles').textContent = `${s.particles}`;
     this.el('viewers').textContent = `${s.clients}`;
     if (s.divergences > 0) this.el('sim-fps').textContent += ` — ${s.divergences} divergence(s)`;
@@ -51,6 +52,13 @@ export class Status {
     while (box.children.length > 4) box.removeChild(box.firstChild);
     setTimeout(() => div.remove(), MESSAGE_SECONDS[kind] * 1000);
   }
+}
+
+/** The last frame's contacts between cloth surfaces, all cloths together (stats' per-cloth `contact`). */
+export function contactText(cloths) {
+  const sum = (key) => cloths.reduce((total, c) => total + c.contact[key], 0);
+  const fallbacks = sum('fallbacks');
+  return `${sum('contacts')} contacts, ${sum('ms').toFixed(1)} ms${fallbacks > 0 ? `, ${fallbacks} fallbacks` : ''}`;
 }
 
 /** A small line plot of the last values (total energy, J). */

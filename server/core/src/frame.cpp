@@ -303,13 +303,17 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
     members.push_back({&d.model, &d.pins, &e.contact_start, &d.x, &d.v, &e.tree, &d.contact, &e.held});
     particles += d.model.particle_count();
   }
+  const double started = clock ? clock->seconds() : 0.0;
   contact_solver.resolve(members, cloth_contact, skips, t_end - interval.start,
                          particles >= min_parallel_particles ? executor : nullptr, counters);
+  const double seconds = clock ? clock->seconds() - started : 0.0;
+  counters.contact_seconds += seconds;
   std::size_t m = 0;
   for (std::size_t k = 0; k < group.size(); ++k) {
     ClothEntry& e = *group[k];
     if (!alive[k] || e.tree.empty()) continue;
     const detail::ContactMember& member = members[m++];
+    e.data.contact.seconds += seconds * e.data.model.particle_count() / particles;
     if (member.touched) {
       e.tree.forget_end_cones();
     } else {

@@ -384,4 +384,6 @@ void Simulation::set_executor(Executor* executor, int min_parallel_particles) {
   for (auto& [id, e] : m_world->cloths) m_world->reallocate(e);  // results do not depend on it
 }
 
+void Simulation::set_clock(const Clock* clock) { m_world->clock = clock; }
+
 }  // namespace drape

@@ -87,6 +87,7 @@ struct Simulation::World {
   Skips skips;
   WorkCounters counters;
   Executor* executor = nullptr;
+  const Clock* clock = nullptr;  // times the contact passes (null: none)
   int min_parallel_particles = 1024;
   // The obstacles at the time of the step being finished, and whether their bounds miss the
   // cloth's (capacity reserved).

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "drape/core/clock.hpp"
 #include "drape/core/cloth.hpp"
 #include "drape/core/integrator.hpp"
 #include "drape/core/obstacle.hpp"
@@ -110,6 +111,9 @@ struct ContactStats {
   std::uint64_t contacts = 0;    // pairs the response pushed apart
   std::uint64_t fallbacks = 0;   // particles moved as impact zones (pairs that could not be certified)
   std::uint64_t failures = 0;    // steps with a contact that could not be resolved (the cloth diverges)
+  // Seconds spent in the contact passes the cloth took part in, each pass's time shared among
+  // its cloths in proportion to their particles (0 without a clock: set_clock).
+  double seconds = 0.0;
 };
 
 // Counts of work actually done, for the tests and benchmarks of the skips.
@@ -129,6 +133,7 @@ struct WorkCounters {
   std::uint64_t contact_candidates = 0;    // feature pairs found near each other
   std::uint64_t contacts = 0;              // pairs the response acted on
   std::uint64_t contact_fallbacks = 0;     // particles moved in impact zones
+  double contact_seconds = 0.0;            // time in those passes (0 without a clock: set_clock)
 };
 
 struct Energy {
@@ -234,6 +239,9 @@ class Simulation {
   // Work is split across executor->concurrency() tasks for cloths of at least
   // min_parallel_particles particles. The executor must outlive the simulation or be reset.
   void set_executor(Executor* executor, int min_parallel_particles = 1024);
+  // The clock that times the contact passes (ContactStats::seconds); null: none is timed. It must
+  // outlive the simulation or be reset. No result depends on it.
+  void set_clock(const Clock* clock);
 
   // --- snapshots: the whole simulated world, for restore; the run continues bit for bit ---
   struct Snapshot;
