@@ -110,11 +110,10 @@ class Bench(unittest.TestCase):
                 if scene == "at rest":  # asleep: not stepped, and no further than 1 mm from awake
                     self.assertEqual(row["work_skipped"], 0)
                     self.assertLessEqual(row["max_difference_m"], 1e-3)
-                elif scene == "two cloths at rest, one on the other":
-                    # contact intervals: one contact pass per frame instead of one per step, the
-                    # layers no further than 1 mm from those resolved after every step
-                    self.assertEqual(row["work_skipped"], 1)
-                    self.assertGreater(row["work_not_skipped"], 4)
+                elif scene == "a cloth falling onto another":
+                    # contact intervals: while it falls, a contact pass every few steps instead
+                    # of one per step; landed, no further than 1 mm from a pass after every step
+                    self.assertLess(2 * row["work_skipped"], row["work_not_skipped"])
                     self.assertLessEqual(row["max_difference_m"], 1e-3)
                 elif scene != "no client connected":  # the skips of the core change no bit
                     self.assertEqual(row["max_difference_m"], 0)

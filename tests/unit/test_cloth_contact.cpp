@@ -143,8 +143,9 @@ TEST(ClothContact, StackedClothsStaySeparated) {
 }
 
 // Two layers lying on the ground, one a thickness above the other, and the contact passes each
-// frame takes: one per frame at rest with contact intervals, one per step without; a layer thrown
-// down at 3 m/s gets passes close enough for it to close by at most half a spacing per pass.
+// frame takes: touching, one per step, with contact intervals or without; a layer thrown down at
+// 3 m/s gets passes close enough for it to close by at most half a spacing per pass until it
+// lands.
 struct Layers {
   Simulation sim;
   ClothId lower = 0, upper = 0;
@@ -178,11 +179,14 @@ struct Layers {
   }
 };
 
-TEST(ClothContact, LayersAtRestTakeOnePassPerFrame) {
+TEST(ClothContact, LayersAtRestTakeOnePassPerStep) {
   Layers with(true), without(false);
+  // The first frame is one interval (the layers are still and 0.2 mm beyond their thickness);
+  // its pass finds them within it, and from then on every step has its pass.
+  EXPECT_EQ(with.advance(1).first, 1u);
   const auto [passes, steps] = with.advance(30);
-  EXPECT_EQ(passes, 30u) << "one pass per frame";
   EXPECT_GT(steps, 30u * 4u) << "the frames have several steps each";
+  EXPECT_EQ(passes, steps) << "touching: one pass per step";
   const auto [passes_off, steps_off] = without.advance(30);
   EXPECT_EQ(passes_off, steps_off) << "one pass per step";
   // Both keep the upper layer on the lower one, at the thickness, within a tenth of it.
@@ -237,6 +241,26 @@ TEST(ClothContact, ContactPassesAreTimedByTheGivenClockAndChangeNothing) {
     EXPECT_TRUE((timed.sim.positions(id) == untimed.sim.positions(id)).all());
     EXPECT_TRUE((timed.sim.velocities(id) == untimed.sim.velocities(id)).all());
   }
+}
+
+// A layer dropped onto another comes to rest on it: two seconds after landing the RMS speed of
+// either is below 1 mm/s, and it stays below from then on (no jitter), with the upper layer at
+// the thickness. On the ground and draped over a box's edge (the layers' flaps hang down its
+// sides, where the layers meet at an angle).
+double rms_speed(const Simulation& sim, ClothId id) {
+  return std::sqrt(sim.velocities(id).square().rowwise().sum().mean());
+}
+TEST(ClothContact, ALayerDroppedOnAnotherComesToRest) {
+  Layers layers(true, 2.0);
+  layers.advance(10);  // lands within 0.1 s (from 0.1 m at 2 m/s)
+  layers.advance(120);
+  double fastest = 0.0;
+  for (int frame = 0; frame < 30; ++frame) {
+    layers.advance(1);
+    fastest = std::max({fastest, rms_speed(layers.sim, layers.lower), rms_speed(layers.sim, layers.upper)});
+  }
+  EXPECT_LT(fastest, 1e-3) << "m/s, RMS";
+  EXPECT_NEAR(layers.sim.positions(layers.upper).col(1).mean(), 5e-3, 5e-4);
 }
 
 // The response does not press a layer into the ground it lies on: held particles keep their
@@ -337,10 +361,10 @@ std::uint64_t contact_scene(Method method, Executor* executor, bool round_trip) 
 // Golden hashes of the scene above, per method: a change to the numerics of contact that alters
 // any bit must update them deliberately.
 const test::Golden kContactGolden[] = {
-    {Method::rk4, 0x81d40d14a8f7b332ull},
-    {Method::velocity_verlet, 0x79e88bedbc900796ull},
-    {Method::symplectic_euler, 0x190df03c17380285ull},
-    {Method::dopri5, 0x58976b9d0a513c0full},
+    {Method::rk4, 0xa23ba4e91195c98dull},
+    {Method::velocity_verlet, 0xb2c3c4520f0d26cdull},
+    {Method::symplectic_euler, 0xf71b1c6a03a740d9ull},
+    {Method::dopri5, 0xc20038adb8c1e458ull},
 };
 
 TEST(ClothContact, SameBitsOnAnyThreadCountAndAcrossRestore) {

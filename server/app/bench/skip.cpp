@@ -155,10 +155,11 @@ std::vector<Case> cases(int n) {
   all.push_back({"two cloths 1 m apart", "distant cloths", "contact box tests", two_apart,
                  disable_skip(&Skips::distant_cloths), contact_tests});
 
-  // Two cloths at rest on a floor, one on the other at its thickness: one contact pass per
-  // frame with contact intervals, one per step without (the layers' rest moves them within
-  // kSleepTolerance).
-  const auto layered = [n](Simulation& sim) {
+  // A cloth falling flat onto another that lies on a floor, from 0.25 m: until it lands (the
+  // timed frames) a contact pass every few steps with contact intervals, one per step without;
+  // once they touch, both pass after every step (the comparison, after landing, differs by where
+  // the approach's passes fell).
+  const auto falling = [n](Simulation& sim) {
     sim.set_sleep(SleepSettings{false});
     Obstacle floor;
     floor.shape = ObstacleShape::plane;
@@ -171,15 +172,15 @@ std::vector<Case> cases(int n) {
       spec.thickness = 4e-3;
       spec.u_axis = Vec3::UnitX();
       spec.v_axis = -Vec3::UnitZ();
-      spec.origin = Vec3(-0.5, 1e-3 + 1.05 * *spec.thickness * layer, 0.5);
+      spec.origin = Vec3(-0.5, 1e-3 + 0.25 * layer, 0.5);
       sim.add_cloth(spec);
     }
   };
-  Case resting{"two cloths at rest, one on the other", "contact intervals", "contact passes", layered,
-               disable_skip(&Skips::contact_intervals),
-               [](const WorkCounters& w, double) { return static_cast<double>(w.contact_passes); }};
-  resting.effect = Case::Effect::within_tolerance;
-  all.push_back(resting);
+  Case approach{"a cloth falling onto another", "contact intervals", "contact passes", falling,
+                disable_skip(&Skips::contact_intervals),
+                [](const WorkCounters& w, double) { return static_cast<double>(w.contact_passes); }};
+  approach.effect = Case::Effect::within_tolerance;
+  all.push_back(approach);
 
   const auto particle_updates = [](const WorkCounters& w, double) { return static_cast<double>(w.integrated_particles); };
   all.push_back({"top edge pinned", "pinned particles", "particle updates",

@@ -233,11 +233,18 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
 // |v|max now and with gravity's |g| added to every relative acceleration, two features may close
 // by at most kContactReach lattice spacings s (the group's smallest):
 //   2 |v|max T + |g| T^2 = kContactReach s   =>   T = (sqrt(|v|max^2 + |g| kContactReach s) - |v|max) / |g|.
-// A resting or slow cloth so pays for one pass per frame, a falling one for a pass every few
-// steps, and a fast one (T below the step) for a pass after every step. The guarantee does not
-// rest on T: the certificate and the impact zones hold for any motion; T keeps the motion
-// between passes within the size of a feature, where the response's closest points, taken at
-// x0, still describe the contact, and where the swept boxes stay tight.
+// A cloth that moves slowly and touches nothing so pays for one pass per frame, a falling one for
+// a pass every few steps, and a fast one (T below the step) for a pass after every step. The
+// guarantee does not rest on T: the certificate and the impact zones hold for any motion; T
+// keeps the motion between passes within the size of a feature, where the response's closest
+// points, taken at x0, still describe the contact, and where the swept boxes stay tight.
+// Contact itself acts only at passes, so while surfaces touch (the last pass found candidate
+// pairs, features within their thickness, of some member: ClothData::touching) every interval
+// is one step, as obstacle contact is: over a
+// longer one the steps inside it see a layer sink into the one it rests on, their springs answer
+// that, and the pass's correction at the end leaves the springs' answer in the velocities; layers
+// draped over an edge then never settle (a stack on a box kept 0.1 to 0.4 m/s of RMS speed, and
+// its top cloth slid off).
 namespace {
 constexpr double kContactReach = 0.5;  // lattice spacings
 }
@@ -257,16 +264,18 @@ void Simulation::World::open_contact_interval(const std::vector<ClothEntry*>& gr
   interval.open = true;
   interval.start = t;
   double speed2 = 0.0, gravity = 0.0, spacing = std::numeric_limits<double>::infinity();
+  bool touching = false;
   for (std::size_t k = 0; k < group.size(); ++k) {
     ClothEntry& e = *group[k];
     if (!alive[k] || e.tree.empty()) continue;
     e.contact_start = e.data.x;
+    touching = touching || e.data.touching;
     if (!skips.contact_intervals) continue;
     speed2 = std::max(speed2, e.data.v.square().rowwise().sum().maxCoeff());
     gravity = std::max(gravity, e.data.model.forces.gravity.norm());
     spacing = std::min({spacing, e.data.model.cell_u, e.data.model.cell_v});
   }
-  if (!skips.contact_intervals) {
+  if (!skips.contact_intervals || touching) {
     interval.budget = 0.0;  // a pass after every step
     return;
   }
@@ -294,6 +303,7 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
   if (!frame_end && (t_end - interval.start) + h <= interval.budget) return;  // the interval goes on
   interval.open = false;
   std::vector<detail::ContactMember>& members = contact_members;
+  std::vector<std::uint64_t>& candidates_before = candidate_counts;
   members.clear();
   int particles = 0;
   for (std::size_t k = 0; k < group.size(); ++k) {
@@ -303,6 +313,8 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
     members.push_back({&d.model, &d.pins, &e.contact_start, &d.x, &d.v, &e.tree, &d.contact, &e.held});
     particles += d.model.particle_count();
   }
+  candidates_before.resize(members.size());
+  for (std::size_t k = 0; k < members.size(); ++k) candidates_before[k] = members[k].stats->candidates;
   const double started = clock ? clock->seconds() : 0.0;
   contact_solver.resolve(members, cloth_contact, skips, t_end - interval.start,
                          particles >= min_parallel_particles ? executor : nullptr, counters);
@@ -314,6 +326,7 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
     if (!alive[k] || e.tree.empty()) continue;
     const detail::ContactMember& member = members[m++];
     e.data.contact.seconds += seconds * e.data.model.particle_count() / particles;
+    e.data.touching = e.data.contact.candidates > candidates_before[m - 1];
     if (member.touched) {
       e.tree.forget_end_cones();
     } else {

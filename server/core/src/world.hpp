@@ -38,6 +38,7 @@ struct ClothData {
   std::vector<Pin> pins;  // sorted by particle
   ClothHealth health;
   ContactStats contact;  // the last frame's cloth contacts
+  bool touching = false;  // the last contact pass found candidates of it: the next contact interval is one step
   StabilityEstimate stability;
   double stability_strain = 0.0;  // the strain the estimate assumed
   Alignment stability_alignment;  // and the alignment
@@ -95,6 +96,7 @@ struct Simulation::World {
   std::vector<char> culled;
   detail::ContactSolver contact_solver;  // buffers of the cloth contact pass, reused
   std::vector<detail::ContactMember> contact_members;
+  std::vector<std::uint64_t> candidate_counts;  // per member, its candidate pairs before the pass
 
   ClothEntry& cloth(ClothId id) {
     auto it = cloths.find(id);
