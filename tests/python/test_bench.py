@@ -161,6 +161,22 @@ class Bench(unittest.TestCase):
                 self.assertGreaterEqual(row["min_distance_over_thickness"], 0.5)
                 self.assertGreater(row["contacts"], 0)
 
+    def test_contact_runs_only_the_chosen_scenes(self):
+        with tempfile.TemporaryDirectory() as out:
+            result = subprocess.run([DRAPE, "bench", "contact", "--quick", "--json", "--out", out, "--scene",
+                                     "tunnelling"], capture_output=True, text=True, timeout=600)
+        self.assertEqual(result.returncode, 0, result.stderr[-2000:])
+        suite = json.loads(result.stdout)["suites"]["contact"]
+        self.assertEqual(suite["tables"]["contact"], [])
+        self.assertEqual([r["speed_m_per_s"] for r in suite["tables"]["contact_tunnelling"]], [1, 5, 10, 20])
+        # Another suite has no scenes to choose; an unknown scene is not one of the contact suite's.
+        for arguments, message in ((["skip", "--scene", "fold"], "contact suite only"),
+                                   (["contact", "--scene", "flag"], "flag")):
+            refused = subprocess.run([DRAPE, "bench", *arguments, "--out", out], capture_output=True, text=True,
+                                     timeout=60)
+            self.assertNotEqual(refused.returncode, 0)
+            self.assertIn(message, refused.stderr)
+
     def test_stream(self):
         suite, files = self.run_suite("stream")
         self.check_files(suite, files)

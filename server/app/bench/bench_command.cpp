@@ -52,6 +52,10 @@ void add_bench_command(CLI::App& app, BenchCommandOptions& o) {
   bench->add_flag("--json", o.json, "Print one JSON object on stdout instead of the tables");
   bench->add_flag("--quick", o.quick, "A reduced sweep that finishes in under a minute");
   bench->add_option("--out", o.out, "Directory for the CSV and SVG files")->capture_default_str();
+  bench
+      ->add_option("--scene", o.scenes,
+                   "contact only: run only this scene's cases (repeatable; hanging, fold, stack, twist, spin, tunnelling)")
+      ->check(CLI::IsMember({"hanging", "fold", "stack", "twist", "spin", "tunnelling"}));
   bench->callback([&o] {
     const int code = run_bench(o);
     if (code != 0) throw CLI::RuntimeError(code);
@@ -59,6 +63,10 @@ void add_bench_command(CLI::App& app, BenchCommandOptions& o) {
 }
 
 int run_bench(const BenchCommandOptions& o) {
+  if (!o.scenes.empty() && o.suite != "contact") {
+    std::fprintf(stderr, "drape bench: --scene selects cases of the contact suite only\n");
+    return 1;
+  }
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(o.out, ec);
@@ -68,6 +76,7 @@ int run_bench(const BenchCommandOptions& o) {
   }
   bench::BenchOptions options;
   options.quick = o.quick;
+  options.scenes = o.scenes;
   nlohmann::json report{{"quick", o.quick}, {"suites", nlohmann::json::object()}};
   bool all_passed = true;
   for (const auto& [name, suite] : suites()) {

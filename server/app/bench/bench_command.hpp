@@ -1,10 +1,13 @@
 #pragma once
-// `drape bench SUITE [--json] [--quick] [--out DIR]`: Drape measures itself. Prints each
+// `drape bench SUITE [--json] [--quick] [--out DIR] [--scene NAME...]`: Drape measures itself
+// (--scene: only those scenes of the contact suite, so that its long full run can be split
+// across machines or cores). Prints each
 // suite's tables (or, with --json, one JSON object), writes them as CSV and its plots as SVG
 // under --out, and exits 1 if a figure the suite promises (an order, a bound, zero
 // divergences) is not met.
 
 #include <string>
+#include <vector>
 
 namespace CLI {
 class App;
@@ -17,6 +20,7 @@ struct BenchCommandOptions {
   bool json = false;
   bool quick = false;
   std::string out = "bench-results";
+  std::vector<std::string> scenes;  // contact: only these scenes (empty: all)
 };
 
 void add_bench_command(CLI::App& app, BenchCommandOptions& options);

@@ -149,16 +149,18 @@ Run tunnel(double speed) {
 SuiteResult contact_suite(const BenchOptions& o) {
   SuiteResult result;
   // twist: its whole turn, two turns of each edge in 4 s, and a little more (quick: the first
-  // one and a half turns of each edge).
+  // one and a half turns of each edge). No hanging cloth of 256²: at the default 1 g a particle
+  // it weighs 65 kg and tears at its pinned corners (strain 10 at 0.23 s) with or without
+  // contact.
   const std::vector<SceneCase> cases =
       o.quick ? std::vector<SceneCase>{{"hanging", {24}, 0.5},
                                        {"fold", {24}, 1.0},
                                        {"stack", {12}, 1.5},
                                        {"twist", {12}, 1.5},
                                        {"spin", {16}, 1.0}}
-              : std::vector<SceneCase>{{"hanging", {64, 128, 256}, 1.0},
-                                       {"fold", {64, 128, 256}, 2.0},
-                                       {"stack", {64, 128}, 2.0},
+              : std::vector<SceneCase>{{"hanging", {64, 128}, 1.0},
+                                       {"fold", {64, 128}, 2.0},
+                                       {"stack", {32, 64}, 2.0},
                                        {"twist", {64, 128}, 4.2},
                                        {"spin", {40, 80}, 2.0}};
   Table table("contact",
@@ -181,7 +183,11 @@ SuiteResult contact_suite(const BenchOptions& o) {
   Plot cost("contact_cost", "contact: time per frame with contact on (solid) and off (dashed)", "particles",
             "ms per frame");
   bool all_clean = true;
+  const auto chosen = [&o](const std::string& scene) {
+    return o.scenes.empty() || std::find(o.scenes.begin(), o.scenes.end(), scene) != o.scenes.end();
+  };
   for (const SceneCase& c : cases) {
+    if (!chosen(c.scene)) continue;
     Series on(c.scene + " on"), off(c.scene + " off", true, true);
     on.colour = off.colour = static_cast<int>(&c - cases.data());
     for (int n : c.sizes) {
@@ -235,8 +241,9 @@ SuiteResult contact_suite(const BenchOptions& o) {
                "smallest distance / thickness");
   closest.log_x = closest.log_y = false;
   Series distances("1 mm thick, 16x16 pinned target", true);
-  const std::vector<double> speeds =
-      o.quick ? std::vector<double>{1.0, 5.0, 10.0, 20.0} : std::vector<double>{1, 2, 3, 5, 7, 10, 14, 20};
+  const std::vector<double> speeds = !chosen("tunnelling") ? std::vector<double>{}
+                                     : o.quick ? std::vector<double>{1.0, 5.0, 10.0, 20.0}
+                                               : std::vector<double>{1, 2, 3, 5, 7, 10, 14, 20};
   for (double speed : speeds) {
     progress(o, "contact: tunnelling at %.0f m/s", speed);
     const Run r = tunnel(speed);

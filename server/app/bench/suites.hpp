@@ -11,6 +11,7 @@ namespace drape::bench {
 struct BenchOptions {
   bool quick = false;    // a reduced sweep that finishes in under a minute (for CI)
   bool progress = true;  // progress lines on stderr
+  std::vector<std::string> scenes;  // contact: only these scenes (empty: all)
 };
 
 // Prints a progress line on stderr (when options.progress).

@@ -1,6 +1,7 @@
 #pragma once
 // Contact between cloth surfaces, of a cloth with itself and between cloths, after every contact
-// interval (frame.cpp: the steps in which features can close by at most half a lattice spacing).
+// interval (frame.cpp: the steps in which features can close by at most half a lattice spacing
+// while the surfaces are apart, one step while they touch).
 //
 // Features are the lattice's particles, triangles (cell (i, j) with a = (i, j), b = (i+1, j),
 // c = (i, j+1), d = (i+1, j+1) gives (a, b, d) and (a, d, c)) and edges (ab, ac, ad). A contact

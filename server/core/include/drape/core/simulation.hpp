@@ -85,9 +85,10 @@ struct Skips {
   bool distant_cloths = true;    // cloths that cannot meet in a frame step apart, and patches of two
                                  // cloths whose bounds miss are not searched further
   bool contact_intervals = true;  // contact between cloth surfaces is resolved once per contact
-                                  // interval (the steps in which two features can close by at most
-                                  // half a lattice spacing), not after every step; the only skip
-                                  // besides sleeping that changes the result (within the thickness)
+                                  // interval (while no surfaces touch, the steps in which two
+                                  // features can close by at most half a lattice spacing), not
+                                  // after every step; the only skip besides sleeping that changes
+                                  // the result (within the thickness)
 };
 
 // Contact between cloth surfaces (see the README's contact model): each cloth's self-contact
