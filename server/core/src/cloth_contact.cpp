@@ -287,6 +287,7 @@ void ContactSolver::resolve(std::vector<ContactMember>& members, const ClothCont
     m_parent.clear();
     m_zone_slots.clear();
     for (const Pair& pair : m_pairs) {
+      for (const int member : {pair.p[0].member, pair.p[3].member}) m_members[member].touching = true;
       ++m_members[pair.p[0].member].stats->candidates;
       if (pair.p[3].member != pair.p[0].member) ++m_members[pair.p[3].member].stats->candidates;
     }

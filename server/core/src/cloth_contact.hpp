@@ -96,6 +96,7 @@ struct ContactMember {
   // the response does not push them into it.
   const std::vector<std::pair<int, Vec3>>* held = nullptr;
   bool searches_self = false;     // this step: not a flat whole
+  bool touching = false;          // out: some candidate pair has a feature of it (surfaces touch)
   bool touched = false;           // out: some particle was moved
   bool failed = false;            // out: a contact could not be resolved
 };
@@ -213,6 +214,7 @@ class ContactSolver {
   };
   std::vector<std::vector<CachedFeatures>> m_features;
   std::vector<std::vector<Swept>> m_swept;  // per member and particle, as of this search
+  std::vector<char> m_involved;             // per member: in some leaf pair of this search
   long m_search = 0;
   Executor* m_executor = nullptr;
   std::vector<LeafPair> m_leaf_pairs;  // this search's, in the traversal's order

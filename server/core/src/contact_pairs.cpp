@@ -169,10 +169,10 @@ void ContactSolver::distant_pairs(int ma, int a, int mb, int b, const Skips& ski
 void ContactSolver::pack_swept() {
   constexpr int kBlock = 4096;  // particles per task
   if (m_swept.size() < static_cast<std::size_t>(m_member_count)) m_swept.resize(m_member_count);
-  std::vector<char> involved(m_member_count, 0);
-  for (const LeafPair& lp : m_leaf_pairs) involved[lp.ma] = involved[lp.mb] = 1;
+  m_involved.assign(m_member_count, 0);
+  for (const LeafPair& lp : m_leaf_pairs) m_involved[lp.ma] = m_involved[lp.mb] = 1;
   for (int k = 0; k < m_member_count; ++k) {
-    if (!involved[k]) continue;
+    if (!m_involved[k]) continue;
     const Field3& x0 = *m_members[k].x0;
     const Field3& x1 = *m_members[k].x;
     std::vector<Swept>& swept = m_swept[k];

@@ -240,11 +240,10 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
 // points, taken at x0, still describe the contact, and where the swept boxes stay tight.
 // Contact itself acts only at passes, so while surfaces touch (the last pass found candidate
 // pairs, features within their thickness, of some member: ClothData::touching) every interval
-// is one step, as obstacle contact is: over a
-// longer one the steps inside it see a layer sink into the one it rests on, their springs answer
-// that, and the pass's correction at the end leaves the springs' answer in the velocities; layers
-// draped over an edge then never settle (a stack on a box kept 0.1 to 0.4 m/s of RMS speed, and
-// its top cloth slid off).
+// is one step, as obstacle contact is: over a longer one the steps inside it see a layer sink
+// into the one it rests on, their springs answer that, and the pass's correction at the end
+// leaves the springs' answer in the velocities; layers draped over an edge then never settle (a
+// stack on a box kept 0.1 to 0.4 m/s of RMS speed, and its top cloth slid off).
 namespace {
 constexpr double kContactReach = 0.5;  // lattice spacings
 }
@@ -303,7 +302,6 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
   if (!frame_end && (t_end - interval.start) + h <= interval.budget) return;  // the interval goes on
   interval.open = false;
   std::vector<detail::ContactMember>& members = contact_members;
-  std::vector<std::uint64_t>& candidates_before = candidate_counts;
   members.clear();
   int particles = 0;
   for (std::size_t k = 0; k < group.size(); ++k) {
@@ -313,8 +311,6 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
     members.push_back({&d.model, &d.pins, &e.contact_start, &d.x, &d.v, &e.tree, &d.contact, &e.held});
     particles += d.model.particle_count();
   }
-  candidates_before.resize(members.size());
-  for (std::size_t k = 0; k < members.size(); ++k) candidates_before[k] = members[k].stats->candidates;
   const double started = clock ? clock->seconds() : 0.0;
   contact_solver.resolve(members, cloth_contact, skips, t_end - interval.start,
                          particles >= min_parallel_particles ? executor : nullptr, counters);
@@ -326,7 +322,7 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
     if (!alive[k] || e.tree.empty()) continue;
     const detail::ContactMember& member = members[m++];
     e.data.contact.seconds += seconds * e.data.model.particle_count() / particles;
-    e.data.touching = e.data.contact.candidates > candidates_before[m - 1];
+    e.data.touching = member.touching;
     if (member.touched) {
       e.tree.forget_end_cones();
     } else {

@@ -96,7 +96,6 @@ struct Simulation::World {
   std::vector<char> culled;
   detail::ContactSolver contact_solver;  // buffers of the cloth contact pass, reused
   std::vector<detail::ContactMember> contact_members;
-  std::vector<std::uint64_t> candidate_counts;  // per member, its candidate pairs before the pass
 
   ClothEntry& cloth(ClothId id) {
     auto it = cloths.find(id);
