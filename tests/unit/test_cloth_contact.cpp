@@ -361,10 +361,10 @@ std::uint64_t contact_scene(Method method, Executor* executor, bool round_trip) 
 // Golden hashes of the scene above, per method: a change to the numerics of contact that alters
 // any bit must update them deliberately.
 const test::Golden kContactGolden[] = {
-    {Method::rk4, 0xa23ba4e91195c98dull},
-    {Method::velocity_verlet, 0xb2c3c4520f0d26cdull},
-    {Method::symplectic_euler, 0xf71b1c6a03a740d9ull},
-    {Method::dopri5, 0xc20038adb8c1e458ull},
+    {Method::rk4, 0x33c02fca913064fdull},
+    {Method::velocity_verlet, 0x5422bc339327631cull},
+    {Method::symplectic_euler, 0xbef4ab6253919989ull},
+    {Method::dopri5, 0x247a24168eb2660dull},
 };
 
 TEST(ClothContact, SameBitsOnAnyThreadCountAndAcrossRestore) {

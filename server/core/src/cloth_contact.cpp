@@ -22,8 +22,17 @@ int ContactSolver::find(int s) {
   return s;
 }
 
-// Stage 1, the speculative contacts (see cloth_contact.hpp). Returns the pairs that acted.
-// One projected Gauss-Seidel sweep of Coulomb contacts over the acting pairs, on a per-particle
+// A particle an obstacle holds keeps m . (q - from) >= 0 along its outward normal m, from being
+// its q before the response: the layers above it are pushed away instead (the next sweeps see
+// the gap it left).
+void ContactSolver::hold(int local, Vec3& q, const Vec3& from) const {
+  if (m_hold_of[local] < 0) return;
+  const Vec3& m = m_hold_normal[m_hold_of[local]];
+  const double into = m.dot(q - from);
+  if (into < 0.0) q -= into * m;
+}
+
+// Stage 1, the speculative contacts (see cloth_contact.hpp): one projected Gauss-Seidel sweep of Coulomb contacts over the acting pairs, on a per-particle
 // quantity q (compact, indexed by the pairs' local particles): each pair's relative quantity
 //   r = sum_k w_k (q_k - base_k)
 // must keep n . r >= pair.lower; the accumulated normal change N >= 0 is what that takes, and
@@ -55,15 +64,59 @@ double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base,
     for (int k = 0; k < 4; ++k) {
       const int l = pair.local[k];
       q[l] += pair.coefficient[k] * change;
-      // A particle an obstacle holds keeps m . (q - held_from) >= 0 along its outward normal m:
-      // the layers above it are pushed away instead (the next sweeps see the gap it left).
-      if (m_hold_of[l] < 0) continue;
-      const Vec3& m = m_hold_normal[m_hold_of[l]];
-      const double into = m.dot(q[l] - held_from[l]);
-      if (into < 0.0) q[l] -= into * m;
+      hold(l, q[l], held_from[l]);
     }
   }
   return largest;
+}
+
+// Stage 1's last position sweep, shock propagation (Guendelman, Bridson and Fedkiw 2003): the
+// rows whose normal n leans along gravity's "up" u (|n . u| >= kShockCos) are visited once from
+// the lowest to the highest (by the mean height u . x0 of their particles), and what a row still
+// lacks of its bound, c = lower - n . r > 0, moves only its upper feature (the first if
+// n . u > 0, the second otherwise; both if the upper one is pinned):
+//   dx_k = (share_k / W_up) c n  for k on the upper side,  W_up = sum over it of w_k share_k,
+// which gives n . sum_k w_k dx_k = c. A layer so never pushes the one it rests on back down:
+// the Gauss-Seidel sweeps above share each correction between the layers, and through a stack of
+// layers their corrections spread by about a layer per sweep, which leaves the top of a pile
+// short of its bound after a landing; in height order one visit settles the pile from the
+// bottom up. Without gravity there is no up, and no such sweep.
+void ContactSolver::shock_sweep() {
+  Vec3 up = Vec3::Zero();
+  for (int k = 0; k < m_member_count; ++k) up -= m_members[k].model->forces.gravity;
+  if (!(up.norm() > 0.0)) return;
+  up.normalize();
+  m_shock_order.clear();
+  for (int k = 0; k < static_cast<int>(m_rows.size()); ++k) {
+    const SweepRow& row = m_rows[k];
+    if (std::abs(row.normal.dot(up)) < kShockCos) continue;
+    double height = 0.0;
+    for (int j = 0; j < 4; ++j) height += up.dot(m_base[row.local[j]]);
+    m_shock_order.emplace_back(height, k);
+  }
+  std::sort(m_shock_order.begin(), m_shock_order.end());  // by height, then by row: a fixed order
+  for (const auto& [height, k] : m_shock_order) {
+    SweepRow& row = m_rows[k];
+    Vec3 r = Vec3::Zero();
+    for (int j = 0; j < 4; ++j) r += row.w[j] * (m_q[row.local[j]] - m_base[row.local[j]]);
+    const double lacking = row.lower - row.normal.dot(r);
+    if (!(lacking > 0.0)) continue;
+    // The upper side's particles are those of the first feature (w_k > 0) if n points up.
+    const double side = row.normal.dot(up) > 0.0 ? 1.0 : -1.0;
+    double upper_weight = 0.0;  // W_up / W
+    for (int j = 0; j < 4; ++j) {
+      if (side * row.w[j] > 0.0) upper_weight += row.w[j] * row.coefficient[j];
+    }
+    const bool upper_only = upper_weight > 0.0;
+    const double scale = upper_only ? lacking / upper_weight : lacking;
+    row.normal_total += lacking;
+    for (int j = 0; j < 4; ++j) {
+      if (upper_only && !(side * row.w[j] > 0.0)) continue;
+      const int l = row.local[j];
+      m_q[l] += (scale * row.coefficient[j]) * row.normal;
+      hold(l, m_q[l], m_start[l]);
+    }
+  }
 }
 
 // Stage 1, the speculative contacts (see cloth_contact.hpp), on compact copies of the pairs'
@@ -144,6 +197,7 @@ std::uint64_t ContactSolver::respond(double h, const ClothContact& params) {
   for (int iteration = 0; iteration < kIterations; ++iteration) {
     if (sweep(m_q, &m_base, m_start, false, params) <= kConverged * thinnest) break;
   }
+  shock_sweep();
   // Velocities follow the positions' changes, v += (x - x_before) / h. The corrections above
   // undo the motion that the step's start velocity and half its acceleration make (x - x0 =
   // v0 h + a h^2 / 2 to second order); the other half, by which the end velocity exceeds the

@@ -22,7 +22,9 @@
 //     tangential relative displacement over the step: it is removed while it is at most mu_s
 //     times the normal correction (sticking), and shortened by mu_k times it otherwise. The
 //     pairs are visited in a fixed order, kIterations times (projected Gauss-Seidel, the total
-//     normal correction of a pair kept >= 0); each moved particle's velocity changes by its
+//     normal correction of a pair kept >= 0), and once more from the lowest pair to the highest
+//     moving only the upper feature of each (shock propagation, for piles of layers; see
+//     shock_sweep); each moved particle's velocity changes by its
 //     position's change / h, and then each pair that acted gets a velocity impulse: an
 //     approaching relative normal velocity is taken away (an inelastic contact), with Coulomb
 //     friction on the relative tangential velocity bounded by it (kIterations sweeps again).
@@ -70,6 +72,7 @@ constexpr double kRecoverySpeed = 0.1;       // m/s, the most an overlap is undo
 constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction of the thickness
 constexpr int kResponseRounds = 3;  // responses per pass, each to the pairs found after the last
 constexpr int kMostZoneRounds = 64;
+constexpr double kShockCos = 0.5;  // rows whose normal is within 60 degrees of up (or down) get shock propagation
 constexpr double kInside = 0.01;  // a response's reach past a face's or an edge's end, of its size
 constexpr int kLeafPairsPerTask = 16;  // the narrow phase's chunk of leaf pairs (fixed: results never depend on it)
 
@@ -176,6 +179,8 @@ class ContactSolver {
   std::uint64_t respond(double h, const ClothContact& params);
   int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
   void mark_uncertified();
+  void hold(int local, Vec3& q, const Vec3& from) const;
+  void shock_sweep();  // on m_q, after the position sweeps
   double sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, const std::vector<Vec3>& held_from, bool velocities,
                const ClothContact& params);
   Ref ref_of(int slot) const;
@@ -195,6 +200,7 @@ class ContactSolver {
   std::vector<Pair> m_pairs;
   std::vector<SweepRow> m_rows;  // the pairs the response sweeps
   std::vector<int> m_row_pair;   // per row, its pair
+  std::vector<std::pair<double, int>> m_shock_order;  // (height, row) of the rows along gravity
   // The response's compact copies of the pairs' particles.
   std::vector<int> m_local;                            // per slot, its local index (-1: none)
   std::vector<int> m_slots;                            // per local index, its slot

@@ -88,8 +88,9 @@ void ContactSolver::find_pairs(const ClothContact& params, const Skips& skips) {
   const bool between = params.enabled && m_member_count > 1;
   for (int k = 0; k < m_member_count; ++k) {
     ContactMember& m = m_members[k];
-    m.searches_self = m.model->self_collision && !(skips.flat_patches && m.tree->stays_flat(*m.x0, *m.x));
-    if (between || m.searches_self) m.tree->refit(*m.x0, *m.x, 0.5 * m.model->thickness);
+    const double thickness = m.model->thickness;
+    m.searches_self = m.model->self_collision && !(skips.flat_patches && m.tree->stays_flat(*m.x0, *m.x, thickness));
+    if (between || m.searches_self) m.tree->refit(*m.x0, *m.x, thickness);
   }
   for (int k = 0; k < m_member_count; ++k) {
     if (m_members[k].searches_self) self_pairs(k, 0, skips);
@@ -353,10 +354,12 @@ void ContactSolver::add_pair(PairKind kind, int ma, const int* pa, int mb, const
   pair.contact = contact_frame(kind, at);
   // A point that slides onto a face (or edges that slide across each other) during the step has
   // no frame at x0; the frame of the step's end then holds it, its normal turned to the side
-  // the features started on (so that a pair that crossed is pushed back, not through).
+  // the features started on (so that a pair that crossed is pushed back, not through). A pair
+  // with a frame at neither end (parallel edges, a point beside the face at both ends) gets no
+  // response but stays a candidate: the certificate must see every pair that may touch.
   if (pair.contact.normal == Vec3::Zero()) {
     Contact c = contact_frame(kind, end);
-    if (c.normal == Vec3::Zero()) return;
+    if (c.normal == Vec3::Zero()) return;  // pair.contact stays without a frame
     Vec3 separation = Vec3::Zero();
     for (int k = 0; k < 4; ++k) separation += c.w[k] * at[k];
     c.distance = c.normal.dot(separation);

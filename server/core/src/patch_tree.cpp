@@ -107,8 +107,10 @@ void PatchTree::refit_box(Node& leaf, const Field3& x0, const Field3& x1, double
 // (x_d - x_a) x (x_c - x_b) within any cone while its triangles close onto each other.
 // Each triangle's normal is summed into the axis; the half-angle's cosine is the smallest
 // (n . axis) / |n| over the triangles. A triangle facing away from the axis (or degenerate)
-// leaves the normals unbounded.
-NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
+// leaves the normals unbounded, and so does one crushed below least_altitude (m): its smallest
+// altitude |n| / (longest edge) is less, |n|^2 < least_altitude^2 max(|e|^2) over its edges e.
+NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x, double least_altitude) {
+  const double least2 = least_altitude * least_altitude;
   const double* px = x.col(0).data();
   const double* py = x.col(1).data();
   const double* pz = x.col(2).data();
@@ -120,10 +122,16 @@ NormalCone PatchTree::cone_of(const Node& leaf, const Field3& x) {
       const Vec3 ab(px[b] - px[a], py[b] - py[a], pz[b] - pz[a]);
       const Vec3 ad(px[d] - px[a], py[d] - py[a], pz[d] - pz[a]);
       const Vec3 ac(px[c] - px[a], py[c] - py[a], pz[c] - pz[a]);
-      m_normals.push_back(ab.cross(ad));
-      sum += m_normals.back();
-      m_normals.push_back(ad.cross(ac));
-      sum += m_normals.back();
+      const Vec3 n1 = ab.cross(ad), n2 = ad.cross(ac);  // of (a, b, d) and (a, d, c)
+      const double bd2 = (ad - ab).squaredNorm(), dc2 = (ac - ad).squaredNorm();
+      if (n1.squaredNorm() < least2 * std::max({ab.squaredNorm(), ad.squaredNorm(), bd2}) ||
+          n2.squaredNorm() < least2 * std::max({ad.squaredNorm(), ac.squaredNorm(), dc2})) {
+        return NormalCone::unbounded();
+      }
+      m_normals.push_back(n1);
+      sum += n1;
+      m_normals.push_back(n2);
+      sum += n2;
     }
   }
   return cone_around(sum);
@@ -174,10 +182,13 @@ NormalCone PatchTree::mixed_cone_of(const Node& leaf, const Field3& x0, const Fi
 // x0 = x1, twice its normal there) makes an angle below acos(kFlatCos) with the unit axis,
 // n . axis > kFlatCos |n|, tested as n . axis > 0 and (n . axis)^2 > kFlatCos^2 |n|^2 without a
 // root or a division, row by row so that the loop vectorises: with p, q the edges ab, ad (or
-// ad, ac) at x0 and P, Q at x1, the mixed normal is p x Q + P x q.
-bool PatchTree::within(const Field3& x0, const Field3& x1, const Vec3& axis) const {
+// ad, ac) at x0 and P, Q at x1, the mixed normal is p x Q + P x q. With x0 = x1 that is twice the
+// normal n, and the altitudes |n| / (longest edge) are tested too: |p x Q + P x q|^2 >=
+// 4 least_altitude^2 max(|e|^2) over the edges e at x0 (least_altitude 0 for two states).
+bool PatchTree::within(const Field3& x0, const Field3& x1, const Vec3& axis, double least_altitude) const {
   const double ax = axis.x(), ay = axis.y(), az = axis.z();
   const double c2 = kFlatCos * kFlatCos;
+  const double h2 = 4.0 * least_altitude * least_altitude;
   long outside = 0;
   // Rows j and j + 1 of coordinate k of x, as pointers.
   const auto rows = [&](const Field3& x, int k, int j) {
@@ -208,7 +219,17 @@ bool PatchTree::within(const Field3& x0, const Field3& x1, const Vec3& axis) con
       const double n2z = (dx0 * cy1 - dy0 * cx1) + (dx1 * cy0 - dy1 * cx0);
       const double along1 = n1x * ax + n1y * ay + n1z * az, along2 = n2x * ax + n2y * ay + n2z * az;
       const double l1 = n1x * n1x + n1y * n1y + n1z * n1z, l2 = n2x * n2x + n2y * n2y + n2z * n2z;
-      outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2) ? 0 : 1;
+      // Squared edges at x0: ab, ad, ac and the diagonals' other sides bd = d - b, dc = c - d.
+      const double ab2 = bx0 * bx0 + by0 * by0 + bz0 * bz0, ad2 = dx0 * dx0 + dy0 * dy0 + dz0 * dz0;
+      const double ac2 = cx0 * cx0 + cy0 * cy0 + cz0 * cz0;
+      const double bd2 = (dx0 - bx0) * (dx0 - bx0) + (dy0 - by0) * (dy0 - by0) + (dz0 - bz0) * (dz0 - bz0);
+      const double dc2 = (cx0 - dx0) * (cx0 - dx0) + (cy0 - dy0) * (cy0 - dy0) + (cz0 - dz0) * (cz0 - dz0);
+      const bool thick1 = l1 >= h2 * std::max(std::max(ab2, ad2), bd2);
+      const bool thick2 = l2 >= h2 * std::max(std::max(ad2, ac2), dc2);
+      outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2 && thick1 &&
+                  thick2)
+                     ? 0
+                     : 1;
     }
   }
   return outside == 0;
@@ -230,34 +251,36 @@ Vec3 PatchTree::mean_normal(const Field3& x) const {
   return length > 0.0 && std::isfinite(length) ? Vec3(sum / length) : Vec3::Zero();
 }
 
-bool PatchTree::stays_flat(const Field3& x0, const Field3& x1) {
+bool PatchTree::stays_flat(const Field3& x0, const Field3& x1, double thickness) {
   if (empty()) return true;
-  bool start = m_kept && m_flat_step == m_step - 1 && m_end_flat;
+  bool start = m_kept && m_flat_step == m_step - 1 && m_flat_thickness == thickness && m_end_flat;
   if (!start) {
-    start = within(x0, x0, m_flat_axis);
+    start = within(x0, x0, m_flat_axis, thickness);
     if (!start) {  // a second try about the mean normal of x0
       const Vec3 axis = mean_normal(x0);
       if (axis != Vec3::Zero()) {
         m_flat_axis = axis;
-        start = within(x0, x0, m_flat_axis);
+        start = within(x0, x0, m_flat_axis, thickness);
       }
     }
   }
-  m_end_flat = start && within(x1, x1, m_flat_axis);
+  m_end_flat = start && within(x1, x1, m_flat_axis, thickness);
   m_flat_step = m_step;
-  return m_end_flat && within(x0, x1, m_flat_axis);
+  m_flat_thickness = thickness;
+  return m_end_flat && within(x0, x1, m_flat_axis, 0.0);
 }
 
-void PatchTree::refit(const Field3& x0, const Field3& x1, double margin) {
-  const bool starts_known = m_kept && m_cones_step == m_step - 1;
+void PatchTree::refit(const Field3& x0, const Field3& x1, double thickness) {
+  const bool starts_known = m_kept && m_cones_step == m_step - 1 && m_cones_thickness == thickness;
   for (std::size_t l = 0; l < m_leaves.size(); ++l) {
     Node& leaf = m_nodes[m_leaves[l]];
-    refit_box(leaf, x0, x1, margin);
-    const NormalCone start = starts_known ? m_end_cones[l] : cone_of(leaf, x0);
-    m_end_cones[l] = cone_of(leaf, x1);
+    refit_box(leaf, x0, x1, 0.5 * thickness);
+    const NormalCone start = starts_known ? m_end_cones[l] : cone_of(leaf, x0, thickness);
+    m_end_cones[l] = cone_of(leaf, x1, thickness);
     leaf.cone = merge(merge(start, m_end_cones[l]), mixed_cone_of(leaf, x0, x1));
   }
   m_cones_step = m_step;
+  m_cones_thickness = thickness;
   // Parents come before their children: fold the leaves' boxes and cones up in reverse.
   for (int k = static_cast<int>(m_nodes.size()) - 1; k >= 0; --k) {
     Node& n = m_nodes[k];

@@ -17,6 +17,15 @@
 // crumpled in its own plane). So a node whose cone stays below kFlatHalfAngle has no self-contact
 // candidates, nor does a pair of touching nodes whose union's cone does: a flat or gently curved
 // cloth costs one refit and one test at the root.
+// The projection argument keeps features of a flat patch from crossing, not from closing in: a
+// cell crushed in its own plane brings a particle onto the far side of its own triangle, and so
+// within reach of the next cell's triangle, with every normal still in the cone (a twisted rope
+// at 128², its free edge crushed, did so until its triangles met). Within a triangle whose
+// normals stay in a cone, a particle is nearest to features it shares no particle with across
+// its opposite edge, at the triangle's altitude over it: so a triangle whose smallest altitude,
+// 2 area / longest edge, is below the least distance that contact keeps (the thickness) at
+// either end of the step counts as unbounded, and its patch is searched.
+
 
 #include <vector>
 
@@ -53,16 +62,17 @@ class PatchTree {
   // For a lattice of nx x ny particles (no tree for a chain, which has no surface).
   void build(int nx, int ny);
   bool empty() const { return m_nodes.empty(); }
-  // Boxes of the particles' positions in x0 and x1 (n x 3) grown by `margin` (m), and normal
-  // cones of the cells in both. The cones of x0 are those of the last refit's x1 when that was
-  // the same state (keep_end_cones), computed afresh otherwise.
-  void refit(const Field3& x0, const Field3& x1, double margin);
+  // Boxes of the particles' positions in x0 and x1 (n x 3) grown by half the thickness (m), and
+  // normal cones of the cells in both, a triangle with an altitude below the thickness leaving
+  // its cone unbounded. The cones of x0 are those of the last refit's x1 when that was the same
+  // state (keep_end_cones) with the same thickness, computed afresh otherwise.
+  void refit(const Field3& x0, const Field3& x1, double thickness);
   // True if every triangle's normal, in x0, in x1 and mixed between them (so at every time of the
-  // step), lies within kFlatCos of one axis: then the
-  // whole cloth is one flat node, and nothing else need be refitted for its self-contact. One
-  // vectorised pass over the cells of x1 per step, the verdict on x0 being the last step's on
-  // its x1 when that is the same state (keep_end_cones).
-  bool stays_flat(const Field3& x0, const Field3& x1);
+  // step), lies within kFlatCos of one axis, and every triangle's altitudes in x0 and x1 are at
+  // least the thickness (m): then the whole cloth is one flat node, and nothing else need be
+  // refitted for its self-contact. One vectorised pass over the cells of x1 per step, the
+  // verdict on x0 being the last step's on its x1 when that is the same state (keep_end_cones).
+  bool stays_flat(const Field3& x0, const Field3& x1, double thickness);
   // The state x1 of the last refit (and flatness test) is the next step's x0: nothing has moved
   // it since.
   // Called once after each contact pass (each contact interval).
@@ -85,14 +95,16 @@ class PatchTree {
  private:
   int add(int ci0, int ci1, int cj0, int cj1);  // the subtree of a rectangle of leaves
   void refit_box(Node& leaf, const Field3& x0, const Field3& x1, double margin) const;
-  NormalCone cone_of(const Node& leaf, const Field3& x);
+  NormalCone cone_of(const Node& leaf, const Field3& x, double least_altitude);
   NormalCone mixed_cone_of(const Node& leaf, const Field3& x0, const Field3& x1);
   NormalCone cone_around(const Vec3& sum) const;  // of m_normals
   std::vector<Node> m_nodes;            // parents before their children
   std::vector<int> m_leaves;            // node index of each leaf
   std::vector<NormalCone> m_end_cones;  // per leaf, the cone of the last refit's x1
   std::vector<Vec3> m_normals;          // scratch: one leaf's cell normals
-  bool within(const Field3& x0, const Field3& x1, const Vec3& axis) const;
+  // Every triangle's mixed normal within kFlatCos of axis and, for x0 = x1, its altitudes at
+  // least least_altitude (m).
+  bool within(const Field3& x0, const Field3& x1, const Vec3& axis, double least_altitude) const;
   Vec3 mean_normal(const Field3& x) const;
   // What the last step left: whether its end state is this step's start (m_kept), and at which
   // step the leaf cones and the flatness verdict were last taken at a step's end.
@@ -100,6 +112,8 @@ class PatchTree {
   long m_step = 0;
   long m_cones_step = -2;
   long m_flat_step = -2;
+  double m_cones_thickness = 0.0;  // m, the thickness the end cones were taken with
+  double m_flat_thickness = 0.0;   // m, and the end verdict
   Vec3 m_flat_axis = Vec3::UnitZ();  // unit
   bool m_end_flat = false;           // the last stays_flat's x1 was within kFlatCos of m_flat_axis
   int m_nx = 0, m_ny = 0;
