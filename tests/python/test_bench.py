@@ -169,8 +169,17 @@ class Bench(unittest.TestCase):
         suite = json.loads(result.stdout)["suites"]["contact"]
         self.assertEqual(suite["tables"]["contact"], [])
         self.assertEqual([r["speed_m_per_s"] for r in suite["tables"]["contact_tunnelling"]], [1, 5, 10, 20])
+        # --size runs the chosen scenes at other sizes, in the order given.
+        with tempfile.TemporaryDirectory() as out:
+            result = subprocess.run([DRAPE, "bench", "contact", "--quick", "--json", "--out", out, "--scene", "fold",
+                                     "--size", "10", "--size", "8"], capture_output=True, text=True, timeout=600)
+        self.assertEqual(result.returncode, 0, result.stderr[-2000:])
+        rows = json.loads(result.stdout)["suites"]["contact"]["tables"]["contact"]
+        self.assertEqual([(r["scene"], r["n"], r["particles"]) for r in rows], [("fold", 10, 100), ("fold", 8, 64)])
         # Another suite has no scenes to choose; an unknown scene is not one of the contact suite's.
         for arguments, message in ((["skip", "--scene", "fold"], "contact suite only"),
+                                   (["skip", "--size", "64"], "contact suite only"),
+                                   (["contact", "--size", "2"], "--size"),
                                    (["contact", "--scene", "flag"], "flag")):
             refused = subprocess.run([DRAPE, "bench", *arguments, "--out", out], capture_output=True, text=True,
                                      timeout=60)

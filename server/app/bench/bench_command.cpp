@@ -56,6 +56,10 @@ void add_bench_command(CLI::App& app, BenchCommandOptions& o) {
       ->add_option("--scene", o.scenes,
                    "contact only: run only this scene's cases (repeatable; hanging, fold, stack, twist, spin, tunnelling)")
       ->check(CLI::IsMember({"hanging", "fold", "stack", "twist", "spin", "tunnelling"}));
+  bench
+      ->add_option("--size", o.sizes,
+                   "contact only: run the scenes' cloths at this n x n instead of the run's sizes (repeatable)")
+      ->check(CLI::Range(4, 512));
   bench->callback([&o] {
     const int code = run_bench(o);
     if (code != 0) throw CLI::RuntimeError(code);
@@ -63,8 +67,8 @@ void add_bench_command(CLI::App& app, BenchCommandOptions& o) {
 }
 
 int run_bench(const BenchCommandOptions& o) {
-  if (!o.scenes.empty() && o.suite != "contact") {
-    std::fprintf(stderr, "drape bench: --scene selects cases of the contact suite only\n");
+  if ((!o.scenes.empty() || !o.sizes.empty()) && o.suite != "contact") {
+    std::fprintf(stderr, "drape bench: --scene and --size select cases of the contact suite only\n");
     return 1;
   }
   namespace fs = std::filesystem;
@@ -77,6 +81,7 @@ int run_bench(const BenchCommandOptions& o) {
   bench::BenchOptions options;
   options.quick = o.quick;
   options.scenes = o.scenes;
+  options.sizes = o.sizes;
   nlohmann::json report{{"quick", o.quick}, {"suites", nlohmann::json::object()}};
   bool all_passed = true;
   for (const auto& [name, suite] : suites()) {

@@ -190,7 +190,7 @@ SuiteResult contact_suite(const BenchOptions& o) {
     if (!chosen(c.scene)) continue;
     Series on(c.scene + " on"), off(c.scene + " off", true, true);
     on.colour = off.colour = static_cast<int>(&c - cases.data());
-    for (int n : c.sizes) {
+    for (int n : o.sizes.empty() ? c.sizes : o.sizes) {
       progress(o, "contact: %s, %d x %d", c.scene.c_str(), n, n);
       json scene = c.scene == "hanging" ? json{{"name", "hanging"},
                                                {"cloths", json::array({{{"nx", n}, {"ny", n}, {"pins", "top_corners"}}})}}

@@ -12,6 +12,7 @@ struct BenchOptions {
   bool quick = false;    // a reduced sweep that finishes in under a minute (for CI)
   bool progress = true;  // progress lines on stderr
   std::vector<std::string> scenes;  // contact: only these scenes (empty: all)
+  std::vector<int> sizes;           // contact: the scenes' cloths n x n at these n (empty: the run's own)
 };
 
 // Prints a progress line on stderr (when options.progress).
