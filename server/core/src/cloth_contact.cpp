@@ -32,6 +32,13 @@ void ContactSolver::hold(int local, Vec3& q, const Vec3& from) const {
   if (into < 0.0) q -= into * m;
 }
 
+// A row's relative quantity r = sum_k w_k (q_k - base_k), or sum_k w_k q_k without a base.
+Vec3 ContactSolver::relative(const SweepRow& row, const std::vector<Vec3>& q, const std::vector<Vec3>* base) {
+  Vec3 r = Vec3::Zero();
+  for (int k = 0; k < 4; ++k) r += row.w[k] * (base ? Vec3(q[row.local[k]] - (*base)[row.local[k]]) : q[row.local[k]]);
+  return r;
+}
+
 // Stage 1, the speculative contacts (see cloth_contact.hpp): one projected Gauss-Seidel sweep of Coulomb contacts over the acting pairs, on a per-particle
 // quantity q (compact, indexed by the pairs' local particles): each pair's relative quantity
 //   r = sum_k w_k (q_k - base_k)
@@ -46,8 +53,7 @@ double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base,
     Vec3& tangential = velocities ? pair.tangent_impulse : pair.tangent_total;
     if (velocities && !(pair.normal_total > 0.0)) continue;  // only pairs that acted
     const Vec3& n = pair.normal;
-    Vec3 r = Vec3::Zero();
-    for (int k = 0; k < 4; ++k) r += pair.w[k] * (base ? Vec3(q[pair.local[k]] - (*base)[pair.local[k]]) : q[pair.local[k]]);
+    const Vec3 r = relative(pair, q, base);
     const double lower = velocities ? 0.0 : pair.lower;
     const double total = std::max(0.0, normal + (lower - n.dot(r)));
     const double dn = total - normal;
@@ -72,11 +78,15 @@ double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base,
 
 // Stage 1's last position sweep, shock propagation (Guendelman, Bridson and Fedkiw 2003): the
 // rows whose normal n leans along gravity's "up" u (|n . u| >= kShockCos) are visited once from
-// the lowest to the highest (by the mean height u . x0 of their particles), and what a row still
-// lacks of its bound, c = lower - n . r > 0, moves only its upper feature (the first if
-// n . u > 0, the second otherwise; both if the upper one is pinned):
+// the lowest to the highest (by the heights u . x0 of their particles, summed), and what a row
+// still lacks of its bound, c = lower - n . r > 0, moves only its upper feature (the first if
+// n . u > 0, the second otherwise):
 //   dx_k = (share_k / W_up) c n  for k on the upper side,  W_up = sum over it of w_k share_k,
-// which gives n . sum_k w_k dx_k = c. A layer so never pushes the one it rests on back down:
+// which gives n . sum_k w_k dx_k = c. An upper feature that holds less than kShockLeastShare of
+// the row's W (mostly pinned, or far heavier than the lower one) would so throw its free
+// particle by many times c; that row shares c over both features as the sweeps do (with equal
+// masses and no pin the upper share is at least 1/4). A layer so never pushes the one it rests
+// on back down:
 // the Gauss-Seidel sweeps above share each correction between the layers, and through a stack of
 // layers their corrections spread by about a layer per sweep, which leaves the top of a pile
 // short of its bound after a landing; in height order one visit settles the pile from the
@@ -97,9 +107,7 @@ void ContactSolver::shock_sweep() {
   std::sort(m_shock_order.begin(), m_shock_order.end());  // by height, then by row: a fixed order
   for (const auto& [height, k] : m_shock_order) {
     SweepRow& row = m_rows[k];
-    Vec3 r = Vec3::Zero();
-    for (int j = 0; j < 4; ++j) r += row.w[j] * (m_q[row.local[j]] - m_base[row.local[j]]);
-    const double lacking = row.lower - row.normal.dot(r);
+    const double lacking = row.lower - row.normal.dot(relative(row, m_q, &m_base));
     if (!(lacking > 0.0)) continue;
     // The upper side's particles are those of the first feature (w_k > 0) if n points up.
     const double side = row.normal.dot(up) > 0.0 ? 1.0 : -1.0;
@@ -107,7 +115,7 @@ void ContactSolver::shock_sweep() {
     for (int j = 0; j < 4; ++j) {
       if (side * row.w[j] > 0.0) upper_weight += row.w[j] * row.coefficient[j];
     }
-    const bool upper_only = upper_weight > 0.0;
+    const bool upper_only = upper_weight >= kShockLeastShare;
     const double scale = upper_only ? lacking / upper_weight : lacking;
     row.normal_total += lacking;
     for (int j = 0; j < 4; ++j) {

@@ -73,6 +73,7 @@ constexpr double kCertifiedFraction = 1e-3;  // certificate margin, a fraction o
 constexpr int kResponseRounds = 3;  // responses per pass, each to the pairs found after the last
 constexpr int kMostZoneRounds = 64;
 constexpr double kShockCos = 0.5;  // rows whose normal is within 60 degrees of up (or down) get shock propagation
+constexpr double kShockLeastShare = 0.2;  // of a row's W that its upper feature must hold to move alone
 constexpr double kInside = 0.01;  // a response's reach past a face's or an edge's end, of its size
 constexpr int kLeafPairsPerTask = 16;  // the narrow phase's chunk of leaf pairs (fixed: results never depend on it)
 
@@ -179,6 +180,7 @@ class ContactSolver {
   std::uint64_t respond(double h, const ClothContact& params);
   int certify_and_zone(double h);  // the uncertified pairs found; their zones applied
   void mark_uncertified();
+  static Vec3 relative(const SweepRow& row, const std::vector<Vec3>& q, const std::vector<Vec3>* base);
   void hold(int local, Vec3& q, const Vec3& from) const;
   void shock_sweep();  // on m_q, after the position sweeps
   double sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base, const std::vector<Vec3>& held_from, bool velocities,

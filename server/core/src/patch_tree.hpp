@@ -20,12 +20,14 @@
 // The projection argument keeps features of a flat patch from crossing, not from closing in: a
 // cell crushed in its own plane brings a particle onto the far side of its own triangle, and so
 // within reach of the next cell's triangle, with every normal still in the cone (a twisted rope
-// at 128², its free edge crushed, did so until its triangles met). Within a triangle whose
-// normals stay in a cone, a particle is nearest to features it shares no particle with across
-// its opposite edge, at the triangle's altitude over it: so a triangle whose smallest altitude,
-// 2 area / longest edge, is below the least distance that contact keeps (the thickness) at
-// either end of the step counts as unbounded, and its patch is searched.
-
+// at 128², its free edge crushed, did so until its triangles met). In a patch that lies nearly
+// in a plane, a particle is nearest to the features it shares no particle with across the
+// opposite edges of its triangles, at their altitudes over it: so a triangle whose smallest
+// altitude, 2 area / longest edge, is below the least distance that contact keeps (the
+// thickness) at either end of the step counts as unbounded, and its patch is searched. This is
+// a guard at the step's ends, not a proof: a patch bent to the cone's limit brings such
+// features within about 0.7 of an altitude, and a shear can thin a triangle more mid-step than
+// at either end; the exact counts of `drape bench contact` watch for what it lets through.
 
 #include <vector>
 
@@ -115,7 +117,7 @@ class PatchTree {
   double m_cones_thickness = 0.0;  // m, the thickness the end cones were taken with
   double m_flat_thickness = 0.0;   // m, and the end verdict
   Vec3 m_flat_axis = Vec3::UnitZ();  // unit
-  bool m_end_flat = false;           // the last stays_flat's x1 was within kFlatCos of m_flat_axis
+  bool m_end_flat = false;  // the last stays_flat's x1 was within kFlatCos of m_flat_axis, no altitude below the thickness
   int m_nx = 0, m_ny = 0;
 };
 
