@@ -39,8 +39,9 @@ Vec3 ContactSolver::relative(const SweepRow& row, const std::vector<Vec3>& q, co
   return r;
 }
 
-// Stage 1, the speculative contacts (see cloth_contact.hpp): one projected Gauss-Seidel sweep of Coulomb contacts over the acting pairs, on a per-particle
-// quantity q (compact, indexed by the pairs' local particles): each pair's relative quantity
+// Stage 1, the speculative contacts (see cloth_contact.hpp): one projected Gauss-Seidel sweep of
+// Coulomb contacts over the acting pairs, on a per-particle quantity q (compact, indexed by the
+// pairs' local particles): each pair's relative quantity
 //   r = sum_k w_k (q_k - base_k)
 // must keep n . r >= pair.lower; the accumulated normal change N >= 0 is what that takes, and
 // the accumulated tangential change T cancels the tangential part of r while |T| <= mu_s N and
@@ -86,11 +87,10 @@ double ContactSolver::sweep(std::vector<Vec3>& q, const std::vector<Vec3>* base,
 // the row's W (mostly pinned, or far heavier than the lower one) would so throw its free
 // particle by many times c; that row shares c over both features as the sweeps do (with equal
 // masses and no pin the upper share is at least 1/4). A layer so never pushes the one it rests
-// on back down:
-// the Gauss-Seidel sweeps above share each correction between the layers, and through a stack of
-// layers their corrections spread by about a layer per sweep, which leaves the top of a pile
-// short of its bound after a landing; in height order one visit settles the pile from the
-// bottom up. Without gravity there is no up, and no such sweep.
+// on back down: the Gauss-Seidel sweeps above share each correction between the layers, and
+// through a stack of layers their corrections spread by about a layer per sweep, which leaves
+// the top of a pile short of its bound after a landing; in height order one visit settles the
+// pile from the bottom up. Without gravity there is no up, and no such sweep.
 void ContactSolver::shock_sweep() {
   Vec3 up = Vec3::Zero();
   for (int k = 0; k < m_member_count; ++k) up -= m_members[k].model->forces.gravity;

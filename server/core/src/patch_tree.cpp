@@ -219,13 +219,15 @@ bool PatchTree::within(const Field3& x0, const Field3& x1, const Vec3& axis, dou
       const double n2z = (dx0 * cy1 - dy0 * cx1) + (dx1 * cy0 - dy1 * cx0);
       const double along1 = n1x * ax + n1y * ay + n1z * az, along2 = n2x * ax + n2y * ay + n2z * az;
       const double l1 = n1x * n1x + n1y * n1y + n1z * n1z, l2 = n2x * n2x + n2y * n2y + n2z * n2z;
-      // Squared edges at x0: ab, ad, ac and the diagonals' other sides bd = d - b, dc = c - d.
+      // Squared edges at x0: ab, ad, ac and the diagonals' other sides bd = d - b, dc = c - d
+      // (only for an altitude to test: the mixed normals of two states, tested every step, skip
+      // them, which the loop-invariant test lets the compiler hoist).
       const double ab2 = bx0 * bx0 + by0 * by0 + bz0 * bz0, ad2 = dx0 * dx0 + dy0 * dy0 + dz0 * dz0;
       const double ac2 = cx0 * cx0 + cy0 * cy0 + cz0 * cz0;
       const double bd2 = (dx0 - bx0) * (dx0 - bx0) + (dy0 - by0) * (dy0 - by0) + (dz0 - bz0) * (dz0 - bz0);
       const double dc2 = (cx0 - dx0) * (cx0 - dx0) + (cy0 - dy0) * (cy0 - dy0) + (cz0 - dz0) * (cz0 - dz0);
-      const bool thick1 = l1 >= h2 * std::max(std::max(ab2, ad2), bd2);
-      const bool thick2 = l2 >= h2 * std::max(std::max(ad2, ac2), dc2);
+      const bool thick1 = h2 == 0.0 || l1 >= h2 * std::max(std::max(ab2, ad2), bd2);
+      const bool thick2 = h2 == 0.0 || l2 >= h2 * std::max(std::max(ad2, ac2), dc2);
       outside += (along1 > 0.0 && along1 * along1 > c2 * l1 && along2 > 0.0 && along2 * along2 > c2 * l2 && thick1 &&
                   thick2)
                      ? 0
