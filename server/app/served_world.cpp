@@ -37,6 +37,14 @@ std::optional<ProtocolError> spec_error(const ClothSpec& spec, const std::string
   return ProtocolError{code::out_of_range, where + why, ""};
 }
 
+// The named fabrics and where their values come from, for the viewer's panel.
+json fabric_presets_json() {
+  json out = json::array();
+  for (const std::string& name : fabric_preset_names())
+    out.push_back({{"name", name}, {"source", std::string(fabric_preset_source(name))}});
+  return out;
+}
+
 std::string particles_text(long n, long max) {
   return "the scene would have " + std::to_string(n) + " particles, above the server's limit of " +
          std::to_string(max) + " (--max-particles)";
@@ -75,9 +83,9 @@ std::optional<ProtocolError> ServedWorld::load_scene(const json& scene, const st
   long total = 0;
   const json cloths = scene.value("cloths", json::array());
   for (std::size_t k = 0; k < cloths.size(); ++k) {
-    ClothSpec spec = protocol::new_cloth_spec();
+    ClothSpec spec;
     protocol::ClothLabel label;
-    protocol::apply_cloth_fields(cloths[k], spec, label);
+    protocol::new_cloth(cloths[k], spec, label);
     const std::string where = "cloths[" + std::to_string(k) + "]";
     if (auto e = spec_error(spec, where + ": ")) return e;
     total += lattice_particles(spec);
@@ -228,8 +236,7 @@ Applied ServedWorld::set_parameters(const protocol::Command& command) {
     ClothSpec spec = sim.spec(id);
     protocol::ClothLabel label = m_labels[id];
     if (command.type() == "set_material") {
-      spec.material = *material_preset(body["preset"].get<std::string>());
-      label.material = body["preset"].get<std::string>();
+      protocol::apply_material_preset(body["preset"].get<std::string>(), spec, label);
     } else {
       protocol::apply_parameters(body, spec, label);
     }
@@ -239,9 +246,8 @@ Applied ServedWorld::set_parameters(const protocol::Command& command) {
   for (std::size_t k = 0; k < targets.size(); ++k) {
     const ClothId id = targets[k];
     const ClothSpec& spec = updated[k].first;
-    sim.set_material(id, spec.material);
+    sim.set_mechanics(id, spec);
     sim.set_forces(id, spec.forces);
-    if (body.contains("particle_mass")) sim.set_particle_mass(id, spec.particle_mass);
     if (body.contains("thickness") || body.contains("self_collision"))
       sim.set_surface(id, spec.thickness, spec.self_collision);
     m_labels[id] = updated[k].second;
@@ -273,9 +279,9 @@ Applied ServedWorld::reset(const protocol::Command& command) {
 }
 
 Applied ServedWorld::add_cloth(const protocol::Command& command) {
-  ClothSpec spec = protocol::new_cloth_spec();
+  ClothSpec spec;
   protocol::ClothLabel label;
-  protocol::apply_cloth_fields(command.body, spec, label);
+  protocol::new_cloth(command.body, spec, label);
   if (auto e = spec_error(spec, "")) return failure(*e);
   const long total = particle_count() + lattice_particles(spec);
   if (total > m_limits.max_particles)
@@ -473,6 +479,7 @@ json ServedWorld::state_json(std::uint32_t shown_at) const {
           {"obstacles", std::move(obstacles)},
           {"snapshots", std::move(snapshots)},
           {"scenes", scene_names()},
+          {"fabric_presets", fabric_presets_json()},
           {"sleep", sim.sleep_settings().enabled},
           {"max_particles", m_limits.max_particles}};
 }

@@ -124,9 +124,32 @@ const ObjectDef& wind_def() {
   return def;
 }
 
+const ObjectDef& fabric_def() {
+  static const ObjectDef def{
+      "fabric",
+      "A fabric in physical units, mapped onto the lattice so that the cloth behaves alike at every resolution "
+      "(README, \"Fabric in physical units\"); omitted fields keep the preset's values if one is named, else the "
+      "cloth's current fabric's, or the defaults. It sets the particle mass and replaces the structural, shear and flex springs, except those given "
+      "explicitly after it.",
+      {choice("preset", "a named fabric to start from (README, \"Fabric presets\"); the members given with it change it",
+              fabric_preset_names()),
+       positive("density", "kg/m^2", "areal density rho", 1e3, "0.2"),
+       positive("stretch_u", "N/m", "membrane stiffness along u (warp), above the shear's share", 1e9, "1000"),
+       positive("stretch_v", "N/m", "membrane stiffness along v (weft), above the shear's share", 1e9, "1000"),
+       positive("shear", "N/m", "in-plane shear stiffness G", 1e9, "10"),
+       positive("bending_u", "N*m", "bending rigidity of the u lines (the strip along u)", 1e3, "1e-05"),
+       positive("bending_v", "N*m", "bending rigidity of the v lines", 1e3, "1e-05"),
+       number("stretch_damping", "N*s/m", "viscous membrane damping, at least the shear damping's share", 0, 1e6,
+              false, "0.01"),
+       number("shear_damping", "N*s/m", "viscous shear damping", 0, 1e6, false, "0"),
+       number("bending_damping", "N*m*s", "viscous bending damping", 0, 1e3, false, "0")}};
+  return def;
+}
+
 // The parameters a running cloth can change without being rebuilt (set_params).
 std::vector<Field> parameter_fields() {
-  return {object("structural", spring_def(), "springs (i,j)-(i+1,j) and (i,j)-(i,j+1)"),
+  return {object("fabric", fabric_def(), "the cloth as a fabric in physical units (replaces the springs below)"),
+          object("structural", spring_def(), "springs (i,j)-(i+1,j) and (i,j)-(i,j+1)"),
           object("shear", spring_def(), "springs (i,j)-(i+1,j+1) and (i+1,j)-(i,j+1)"),
           object("flex", spring_def(), "springs (i,j)-(i+2,j) and (i,j)-(i,j+2)"),
           positive("particle_mass", "kg", "mass of every particle", 1e2, "0.001"),
@@ -165,8 +188,10 @@ std::vector<Field> geometry_fields() {
           vec3("u_axis", "", "direction of the lattice's i axis (normalised)", 1e3, "[1, 0, 0]"),
           vec3("v_axis", "", "direction of the lattice's j axis, not parallel to u_axis", 1e3, "[0, 1, 0]"),
           positive("areal_density", "kg/m^2", "if given, particle mass = density * width * height / (nx * ny)", 1e3),
-          choice("material", "material preset; explicit structural/shear/flex values override it",
-                 material_preset_names(), "canvas"),
+          choice("material",
+                 "the seed's per-spring material preset (clears a fabric); explicit structural/shear/flex values "
+                 "override it. A new cloth with neither a material nor a fabric is the canvas fabric",
+                 material_preset_names()),
           choice("pins", "pin layout: the top edge is row j = ny - 1", pin_preset_names(), "none"),
           object("edge_pins", edge_pin_def(), "edges held, still or turning, after the pins' layout",
                  Kind::object_array)};

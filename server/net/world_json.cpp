@@ -18,33 +18,124 @@ void read_vec(const json& fields, const char* name, Vec3& out) {
   if (auto it = fields.find(name); it != fields.end()) out = vec3_of(*it);
 }
 
-void apply_spring(const json& fields, const char* name, SpringCoefficients& spring, ClothLabel& label) {
+// An explicit spring type: with a fabric, it overrides the fabric's mapping for that type.
+void apply_spring(const json& fields, const char* name, SpringCoefficients& spring, bool& overridden,
+                  ClothLabel& label) {
   const auto it = fields.find(name);
   if (it == fields.end()) return;
   read(*it, "stiffness", spring.stiffness);
   read(*it, "damping", spring.damping);
+  overridden = true;
   label.material = "custom";
+}
+
+// A fabric's member by its protocol name.
+double fabric_member(const Fabric& f, std::string_view name) {
+  if (name == "density") return f.density;
+  if (name == "stretch_u") return f.stretch_u;
+  if (name == "stretch_v") return f.stretch_v;
+  if (name == "shear") return f.shear;
+  if (name == "bending_u") return f.bending_u;
+  if (name == "bending_v") return f.bending_v;
+  if (name == "stretch_damping") return f.stretch_damping;
+  if (name == "shear_damping") return f.shear_damping;
+  return f.bending_damping;
+}
+
+// A fabric (from its preset, if one is named, else from the cloth's current fabric) replaces the
+// springs' overrides; its omitted fields keep the current fabric's values.
+void apply_fabric(const json& fields, ClothSpec& spec, ClothLabel& label) {
+  const auto it = fields.find("fabric");
+  if (it == fields.end()) return;
+  Fabric f = spec.fabric.value_or(Fabric{});
+  if (!spec.fabric) label.fabric = "custom";
+  if (auto preset = it->find("preset"); preset != it->end()) {
+    f = *fabric_preset(preset->get<std::string>());
+    label.fabric = preset->get<std::string>();
+  }
+  for (const char* member : {"density", "stretch_u", "stretch_v", "shear", "bending_u", "bending_v",
+                             "stretch_damping", "shear_damping", "bending_damping"}) {
+    if (it->contains(member) && (*it)[member] != fabric_member(f, member)) label.fabric = "custom";
+  }
+  read(*it, "density", f.density);
+  read(*it, "stretch_u", f.stretch_u);
+  read(*it, "stretch_v", f.stretch_v);
+  read(*it, "shear", f.shear);
+  read(*it, "bending_u", f.bending_u);
+  read(*it, "bending_v", f.bending_v);
+  read(*it, "stretch_damping", f.stretch_damping);
+  read(*it, "shear_damping", f.shear_damping);
+  read(*it, "bending_damping", f.bending_damping);
+  spec.fabric = f;
+  spec.overrides = {};
+  label.material = "custom";
+}
+
+json fabric_json(const Fabric& f, const std::string& preset) {
+  json out{{"density", f.density},
+          {"stretch_u", f.stretch_u},
+          {"stretch_v", f.stretch_v},
+          {"shear", f.shear},
+          {"bending_u", f.bending_u},
+          {"bending_v", f.bending_v},
+          {"stretch_damping", f.stretch_damping},
+          {"shear_damping", f.shear_damping},
+          {"bending_damping", f.bending_damping}};
+  if (preset != "custom") out["preset"] = preset;
+  return out;
+}
+
+// The per-spring values the lattice uses (read-only): each family by direction, and bending.
+json lattice_json(const ClothModel& m) {
+  json out = json::object();
+  const char* names[kSpringFamilies] = {"structural_u", "structural_v", "shear_uv", "shear_vu", "flex_u", "flex_v"};
+  for (int f = 0; f < kSpringFamilies; ++f)
+    out[names[f]] = {{"stiffness", m.springs[f].stiffness}, {"damping", m.springs[f].damping}};
+  out["bending_u"] = {{"stiffness", m.bending[0].stiffness}, {"damping", m.bending[0].damping}};
+  out["bending_v"] = {{"stiffness", m.bending[1].stiffness}, {"damping", m.bending[1].damping}};
+  return out;
 }
 
 json spring_json(const SpringCoefficients& s) { return {{"stiffness", s.stiffness}, {"damping", s.damping}}; }
 
 }  // namespace
 
-ClothSpec new_cloth_spec() {
-  ClothSpec spec;
+void new_cloth(const json& fields, ClothSpec& spec, ClothLabel& label) {
+  spec = ClothSpec{};
+  label = ClothLabel{};
   spec.material = *material_preset("canvas");
-  return spec;
+  const bool per_spring = !fields.contains("fabric") && !fields.contains("material") &&
+                          (fields.contains("structural") || fields.contains("shear") || fields.contains("flex") ||
+                           fields.contains("particle_mass"));
+  if (!per_spring) {
+    spec.fabric = fabric_preset("canvas");
+    label.fabric = "canvas";
+    label.material = "custom";
+  }
+  apply_cloth_fields(fields, spec, label);
+  // A chain (one row or column) is no sheet: it takes the default fabric's place only if named.
+  const ClothSpec lattice = resolve_lattice(spec);
+  if (!fields.contains("fabric") && spec.fabric && (lattice.nx < 2 || lattice.ny < 2)) {
+    spec.fabric.reset();
+    label.material = fields.contains("material") ? label.material : "canvas";
+    label.fabric = "custom";
+  }
 }
 
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
-  apply_spring(fields, "structural", spec.material.structural, label);
-  apply_spring(fields, "shear", spec.material.shear, label);
-  apply_spring(fields, "flex", spec.material.flex, label);
+  apply_fabric(fields, spec, label);
+  apply_spring(fields, "structural", spec.material.structural, spec.overrides.structural, label);
+  apply_spring(fields, "shear", spec.material.shear, spec.overrides.shear, label);
+  apply_spring(fields, "flex", spec.material.flex, spec.overrides.flex, label);
   if (fields.contains("particle_mass")) {
     spec.particle_mass = fields["particle_mass"].get<double>();
     spec.areal_density = 0.0;
+    if (spec.fabric) {  // a fabric's mass is its density's: this mass per particle sets it
+      const ClothSpec lattice = resolve_lattice(spec);
+      spec.fabric->density = spec.particle_mass * lattice.nx * lattice.ny / (lattice.width * lattice.height);
+    }
   }
   read_vec(fields, "gravity", spec.forces.gravity);
   read(fields, "damping", spec.forces.damping);
@@ -55,6 +146,14 @@ void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
   }
   if (auto it = fields.find("thickness"); it != fields.end()) spec.thickness = it->get<double>();
   read(fields, "self_collision", spec.self_collision);
+}
+
+void apply_material_preset(const std::string& name, ClothSpec& spec, ClothLabel& label) {
+  spec.material = *material_preset(name);
+  spec.fabric.reset();
+  spec.overrides = {};
+  label.material = name;
+  label.fabric = "custom";
 }
 
 void apply_cloth_contact(const json& fields, ClothContact& contact) {
@@ -78,10 +177,7 @@ void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label) 
   read_vec(fields, "origin", spec.origin);
   read_vec(fields, "u_axis", spec.u_axis);
   read_vec(fields, "v_axis", spec.v_axis);
-  if (auto it = fields.find("material"); it != fields.end()) {
-    spec.material = *material_preset(it->get<std::string>());
-    label.material = it->get<std::string>();
-  }
+  if (auto it = fields.find("material"); it != fields.end()) apply_material_preset(it->get<std::string>(), spec, label);
   if (auto it = fields.find("pins"); it != fields.end()) spec.pins = *parse_pin_preset(it->get<std::string>());
   if (auto it = fields.find("edge_pins"); it != fields.end()) {
     spec.edge_pins.clear();
@@ -95,6 +191,7 @@ void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label) 
   }
   apply_parameters(fields, spec, label);
   read(fields, "areal_density", spec.areal_density);
+  if (spec.fabric && fields.contains("areal_density")) spec.fabric->density = spec.areal_density;
 }
 
 void apply_integrator(const json& fields, Stepping& stepping) {
@@ -185,9 +282,6 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
            {"u_axis", vec_json(spec.u_axis)},
            {"v_axis", vec_json(spec.v_axis)},
            {"particle_mass", sim.model(id).mass},
-           {"structural", spring_json(spec.material.structural)},
-           {"shear", spring_json(spec.material.shear)},
-           {"flex", spring_json(spec.material.flex)},
            {"gravity", vec_json(spec.forces.gravity)},
            {"damping", spec.forces.damping},
            {"wind",
@@ -201,7 +295,16 @@ json cloth_json(const Simulation& sim, ClothId id, const ClothLabel& label) {
            {"self_collision", spec.self_collision},
            {"divergence_count", health.divergence_count}};
   if (!label.name.empty()) out["name"] = label.name;
-  if (spec.areal_density > 0) out["areal_density"] = spec.areal_density;
+  if (spec.fabric) {
+    out["fabric"] = fabric_json(*spec.fabric, label.fabric);
+  } else if (spec.areal_density > 0) {
+    out["areal_density"] = spec.areal_density;
+  }
+  // Without a fabric every spring type is the material's; with one, only those that override it.
+  if (!spec.fabric || spec.overrides.structural) out["structural"] = spring_json(spec.material.structural);
+  if (!spec.fabric || spec.overrides.shear) out["shear"] = spring_json(spec.material.shear);
+  if (!spec.fabric || spec.overrides.flex) out["flex"] = spring_json(spec.material.flex);
+  out["lattice"] = lattice_json(sim.model(id));
   return out;
 }
 

@@ -21,18 +21,24 @@ using nlohmann::json;
 struct ClothLabel {
   std::string name;                 // "" if none was given
   std::string material = "canvas";  // the preset last applied, or "custom" after explicit springs
+  std::string fabric = "custom";    // with a fabric: its preset, or "custom" once a member differs from it
 };
 
-// The spec a new cloth starts from before its fields apply: ClothSpec's defaults with the
-// canvas material.
-ClothSpec new_cloth_spec();
+// A new cloth from its fields (add_cloth, a scene's cloths): ClothSpec's defaults as the canvas
+// fabric, then the fields. A description that names neither a fabric nor a material but gives
+// per-spring values (structural, shear, flex) or a particle_mass is the seed's per-spring model
+// on the canvas material instead, as it was before fabrics.
+void new_cloth(const json& fields, ClothSpec& spec, ClothLabel& label);
 
 // set_params fields onto the current parameters.
 void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label);
 // cloth fields (geometry, parameters, material preset, pins, name) onto a spec. A material
-// preset applies before explicit spring fields; particle_mass clears areal_density, nx or ny
-// clears particles_per_metre.
+// preset applies first (and clears a fabric), then a fabric, then explicit spring fields (which
+// with a fabric override its springs of their type); particle_mass clears areal_density, nx or
+// ny clears particles_per_metre.
 void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label);
+// A material preset (the seed's per-spring values) onto a spec: it clears a fabric.
+void apply_material_preset(const std::string& name, ClothSpec& spec, ClothLabel& label);
 // integrator fields onto the stepping settings.
 void apply_integrator(const json& fields, Stepping& stepping);
 // cloth_contact fields (scene, set_cloth_contact) onto the world's settings.

@@ -12,6 +12,9 @@
 // (accepted steps * n * n). ns_per_particle_step is the time per particle-step: an inverted
 // rate, so its value is in seconds and the console prints it with a prefix, e.g. "54.1ns".
 //
+// BM_StepFabric/rk4/<n>/threads:<t> is BM_Step on the same cloth given as the default fabric
+// (lattice bending, no flex springs): the cost of a fabric's step against the seed's springs.
+//
 // BM_StableStepEstimate/<method>/128 times drape::estimate_stability for the 128 x 128 hanging
 // cloth, which the core runs on every parameter change.
 
@@ -39,10 +42,12 @@ constexpr double kDopriTolerance = 1e-6;
 // diverges some 30 steps after its flat start, so its batches stop well before that.
 int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 1 : 64; }
 
-void bm_step(benchmark::State& state, drape::Method method, int n, int threads) {
+void bm_step(benchmark::State& state, drape::Method method, int n, int threads, bool fabric) {
   std::optional<drape::ThreadPool> pool;  // declared before the simulation, which uses it
   drape::Simulation sim;
-  const drape::ClothId id = sim.add_cloth(drape::scenes::hanging_cloth(n));
+  drape::ClothSpec spec = drape::scenes::hanging_cloth(n);
+  if (fabric) spec.fabric = drape::Fabric{};
+  const drape::ClothId id = sim.add_cloth(spec);
   sim.set_sleep(drape::SleepSettings{false});
   if (threads > 1) {
     pool.emplace(threads);
@@ -111,11 +116,20 @@ void register_benchmarks() {
       for (const int threads : {1, 2}) {
         const std::string name =
             "BM_Step/" + method_name + "/" + std::to_string(n) + "/threads:" + std::to_string(threads);
-        auto* b = benchmark::RegisterBenchmark(name.c_str(),
-                                               [=](benchmark::State& state) { bm_step(state, method, n, threads); });
+        auto* b = benchmark::RegisterBenchmark(
+            name.c_str(), [=](benchmark::State& state) { bm_step(state, method, n, threads, false); });
         b->Unit(benchmark::kMicrosecond);
         if (threads > 1) b->UseRealTime();
       }
+    }
+  }
+  for (const int n : {64, 128, 256}) {
+    for (const int threads : {1, 2}) {
+      const std::string name = "BM_StepFabric/rk4/" + std::to_string(n) + "/threads:" + std::to_string(threads);
+      auto* b = benchmark::RegisterBenchmark(
+          name.c_str(), [=](benchmark::State& state) { bm_step(state, drape::Method::rk4, n, threads, true); });
+      b->Unit(benchmark::kMicrosecond);
+      if (threads > 1) b->UseRealTime();
     }
   }
   for (const drape::Method method : drape::all_methods()) {

@@ -116,9 +116,12 @@ test('two viewers see the same cloth, and a change made in one shows in the othe
   try {
     await other.goto(`http://127.0.0.1:${server.port}/`);
     await waitFor(other, () => window.drape.counters.framesApplied > 2, null, 'frames in the second viewer');
-    await page.getByLabel('material', { exact: true }).selectOption('rubber');
-    await waitFor(other, () => window.drape.state.cloths[0].material === 'rubber', null, 'the change in the other viewer');
-    assert.equal(await other.getByLabel('material', { exact: true }).inputValue(), 'rubber');
+    await page.getByLabel('preset', { exact: true }).selectOption('knit');
+    await waitFor(other, () => window.drape.state.cloths[0].fabric?.preset === 'knit', null, 'the change in the other viewer');
+    assert.equal(await other.getByLabel('preset', { exact: true }).inputValue(), 'knit');
+    // The fabric's values and its source show in the panel, in physical units.
+    assert.equal(Number(await other.getByLabel('density (kg/m²)', { exact: true }).inputValue()), 0.2);
+    assert.match(await other.getByLabel('source', { exact: true }).inputValue(), /seed's knit/);
     assert.equal(await other.evaluate(() => window.drape.state.obstacles.length), 1); // the sphere too
     const viewers = await waitFor(page, () => window.drape.latestStats?.clients === 2 && window.drape.latestStats.clients,
       null, 'two viewers in the stats');

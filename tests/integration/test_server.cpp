@@ -366,7 +366,7 @@ TEST_F(Server, BadInputGetsAnErrorAndChangesNothing) {
   const json state = ok(*c, {{"type", "get_state"}})["state"];
   EXPECT_EQ(state["cloths"][0]["nx"], 16);
   EXPECT_EQ(state["cloths"][0]["damping"], 0.0);
-  EXPECT_EQ(state["cloths"][0]["structural"]["stiffness"], material_preset("canvas")->structural.stiffness);
+  EXPECT_EQ(state["cloths"][0]["fabric"]["stretch_u"], fabric_preset("canvas")->stretch_u);
   expect_alive(*observer);
   expect_alive(*c);
 }

@@ -7,6 +7,7 @@ add_executable(drape_core_tests
   test_convergence.cpp
   test_determinism.cpp
   test_energy.cpp
+  test_fabric.cpp
   test_health.cpp
   test_intersections.cpp
   test_measure.cpp

@@ -77,17 +77,59 @@ const test::Golden kGolden[] = {
     {Method::dopri5, 0xc70d2a7332d9c2efull},
 };
 
-TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) {
+// Each golden method's run gives the same bits run to run, on two threads and in three bands,
+// and its golden hash.
+template <class Run, std::size_t N>
+void expect_golden_everywhere(Run run, const test::Golden (&goldens)[N]) {
   ThreadPool pool(2);
   ThreeBands three;
-  for (const test::Golden& golden : kGolden) {
-    const std::uint64_t serial = run_scene(golden.method, nullptr);
-    EXPECT_EQ(serial, run_scene(golden.method, nullptr)) << method_name(golden.method) << ": run to run";
-    EXPECT_EQ(serial, run_scene(golden.method, &pool)) << method_name(golden.method) << ": two threads";
-    EXPECT_EQ(serial, run_scene(golden.method, &three)) << method_name(golden.method) << ": three bands";
+  for (const test::Golden& golden : goldens) {
+    const std::uint64_t serial = run(golden.method, nullptr);
+    EXPECT_EQ(serial, run(golden.method, nullptr)) << method_name(golden.method) << ": run to run";
+    EXPECT_EQ(serial, run(golden.method, &pool)) << method_name(golden.method) << ": two threads";
+    EXPECT_EQ(serial, run(golden.method, &three)) << method_name(golden.method) << ": three bands";
     EXPECT_EQ(serial, golden.hash) << method_name(golden.method) << ": golden hash 0x" << std::hex << serial;
   }
 }
+
+TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_scene, kGolden); }
+
+// A fabric (bending triples, no flex springs) draped over a sphere from
+// two corners: the bending rows are banded like the springs'.
+std::uint64_t run_fabric(Method method, Executor* executor) {
+  Simulation sim;
+  sim.set_sleep(SleepSettings{false});
+  ClothSpec spec = scenes::hanging_cloth(18);
+  spec.pins = PinPreset::top_corners;
+  spec.u_axis = {1.0, 0.0, 0.0};
+  spec.v_axis = {0.0, 0.0, -1.0};
+  spec.origin = {-0.5, 0.3, 0.5};
+  spec.fabric = fabric_preset("knit");
+  spec.fabric->bending_damping = 1e-6;  // every damped term, bending's too
+  const ClothId id = sim.add_cloth(spec);
+  Obstacle ball;
+  ball.shape = ObstacleShape::sphere;
+  ball.center = {0.0, 0.0, 0.0};
+  ball.radius = 0.2;
+  sim.add_obstacle(ball);
+  Stepping stepping;
+  stepping.method = method;
+  stepping.tolerance = 1e-5;
+  sim.set_stepping(stepping);
+  sim.set_executor(executor, 0);
+  for (int frame = 0; frame < 30; ++frame) sim.advance(1.0 / 60.0);
+  EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+  return test::state_hash(sim);
+}
+
+const test::Golden kFabricGolden[] = {
+    {Method::rk4, 0xbeb44b13066a0f8eull},
+    {Method::velocity_verlet, 0x14778267920181f7ull},
+    {Method::symplectic_euler, 0x1898e92ee65f0430ull},
+    {Method::dopri5, 0x545aafcd8d91e256ull},
+};
+
+TEST(Determinism, FabricGoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_fabric, kFabricGolden); }
 
 TEST(Determinism, ChangingThreadsOrRestoringMidRunChangesNothing) {
   for (Method method : {Method::rk4, Method::velocity_verlet, Method::dopri5}) {

@@ -72,6 +72,62 @@ TEST(ServedWorld, MaterialAndParametersReachTheCore) {
   EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["material"], "custom");
 }
 
+// A fabric through the protocol: it sets the mass and the lattice's springs (reported), a
+// partial fabric keeps the other values, an explicit spring type overrides its springs, a bad
+// fabric is refused by field with the world unchanged, and a material preset clears it.
+TEST(ServedWorld, FabricsMapOntoTheLatticeAndBadOnesChangeNothing) {
+  auto world = world_with(hanging_scene());
+  const json fabric = {{"density", 0.25}, {"stretch_u", 900.0}, {"stretch_v", 600.0}, {"shear", 15.0},
+                       {"bending_u", 4e-5}, {"bending_v", 2e-5}};
+  ASSERT_FALSE(world->apply(command({{"type", "set_params"}, {"fabric", fabric}})).error);
+  const Simulation& sim = world->simulation();
+  EXPECT_DOUBLE_EQ(sim.model(0).mass * 16 * 16, 0.25);
+  json cloth = world->state_json(world->frame())["cloths"][0];
+  EXPECT_EQ(cloth["fabric"]["stretch_v"], 600.0);
+  // Omitted: kept from the cloth's fabric, the canvas preset of a cloth that named none.
+  EXPECT_EQ(cloth["fabric"]["stretch_damping"], fabric_preset("canvas")->stretch_damping);
+  EXPECT_FALSE(cloth["fabric"].contains("preset"));  // its members differ from the preset's now
+  EXPECT_FALSE(cloth.contains("structural") || cloth.contains("shear") || cloth.contains("flex"));
+  EXPECT_EQ(cloth["lattice"]["flex_u"]["stiffness"], 0.0);
+  EXPECT_DOUBLE_EQ(cloth["lattice"]["bending_u"]["stiffness"].get<double>(), sim.model(0).bending[0].stiffness);
+  EXPECT_EQ(cloth["material"], "custom");
+  // Partial: only the bending changes; explicit flex springs act beside the bending.
+  ASSERT_FALSE(world
+                   ->apply(command({{"type", "set_params"},
+                                    {"fabric", {{"bending_u", 8e-5}}},
+                                    {"flex", {{"stiffness", 5.0}, {"damping", 0.0}}}}))
+                   .error);
+  EXPECT_EQ(sim.spec(0).fabric->stretch_u, 900.0);
+  EXPECT_EQ(sim.spec(0).fabric->bending_u, 8e-5);
+  EXPECT_EQ(sim.model(0).springs[4].stiffness, 5.0);
+  cloth = world->state_json(world->frame())["cloths"][0];
+  EXPECT_EQ(cloth["flex"]["stiffness"], 5.0);
+  // Refused, by field, and nothing changes.
+  const ClothModel before = sim.model(0);
+  for (const auto& [bad, field] : {std::pair{json{{"density", -1.0}}, "density"}, std::pair{json{{"shear", 0.0}}, "shear"},
+                                   std::pair{json{{"bending_v", 0.0}}, "bending_v"}}) {
+    const protocol::CheckResult checked =
+        protocol::check_message(json{{"type", "set_params"}, {"fabric", bad}}.dump());
+    ASSERT_FALSE(checked.command) << bad.dump();
+    EXPECT_NE(checked.error.field.find(field), std::string::npos) << checked.error.field;
+  }
+  // Valid alone but not together: shear above the stretch leaves the structural springs nothing.
+  const Applied refused = world->apply(command({{"type", "set_params"}, {"fabric", {{"shear", 2000.0}}}}));
+  expect_error(refused, code::out_of_range);
+  EXPECT_NE(refused.error->message.find("fabric.stretch_u"), std::string::npos) << refused.error->message;
+  EXPECT_EQ(sim.model(0).springs[0].stiffness, before.springs[0].stiffness);
+  EXPECT_EQ(sim.model(0).mass, before.mass);
+  EXPECT_EQ(sim.spec(0).fabric->shear, 15.0);
+  // A preset is the seed's per-spring model again, with the particle mass of the description.
+  ASSERT_FALSE(world->apply(command({{"type", "set_material"}, {"preset", "silk"}})).error);
+  EXPECT_FALSE(sim.spec(0).fabric.has_value());
+  EXPECT_EQ(sim.model(0).springs[4].stiffness, material_preset("silk")->flex.stiffness);
+  EXPECT_EQ(sim.model(0).bending[0].stiffness, 0.0);
+  EXPECT_EQ(sim.model(0).mass, sim.spec(0).particle_mass);
+  cloth = world->state_json(world->frame())["cloths"][0];
+  EXPECT_FALSE(cloth.contains("fabric"));
+}
+
 TEST(ServedWorld, ResetRebuildsWithNewResolutionAndReportsTheTopology) {
   auto world = world_with(hanging_scene());
   EXPECT_EQ(world->take_topology_changes().changed.size(), 1u);
@@ -209,8 +265,8 @@ TEST(ServedWorld, ObstaclesAreAddedChangedAndRemoved) {
 TEST(ServedWorld, ParticleLimitRefusesWholeChangesAndKeepsTheWorld) {
   auto world = world_with({{"cloths", json::array({{{"nx", 10}, {"ny", 10}}, {{"nx", 10}, {"ny", 10}}})}}, 300);
   expect_error(world->apply(command({{"type", "add_cloth"}, {"nx", 11}, {"ny", 10}})), code::too_many_particles);
-  // Growing both cloths to 151 particles is 302 > 300: neither changes.
-  expect_error(world->apply(command({{"type", "reset"}, {"nx", 151}, {"ny", 1}})), code::too_many_particles);
+  // Growing both cloths to 20 x 16 particles is 640 > 300: neither changes.
+  expect_error(world->apply(command({{"type", "reset"}, {"nx", 20}, {"ny", 16}})), code::too_many_particles);
   EXPECT_EQ(world->simulation().model(0).nx, 10);
   EXPECT_EQ(world->simulation().model(1).nx, 10);
   const Applied add = world->apply(command({{"type", "add_cloth"}, {"nx", 10}, {"ny", 10}}));
@@ -309,26 +365,47 @@ TEST(ServedWorld, DivergenceIsReportedRestoredAndPauses) {
   EXPECT_EQ(world->frame_cloths()[0].flags & protocol::kFlagDiverged, protocol::kFlagDiverged);
 }
 
+// Both models: a cloth that names nothing is the canvas fabric (its fabric object names the
+// preset); one that names a material is the seed's per-spring model. Either object, less its
+// read-only fields, is a valid reset command that rebuilds the same cloth.
 TEST(ServedWorld, StateMessageCarriesEveryParameter) {
-  auto world = world_with(hanging_scene());
+  json scene = hanging_scene();
+  scene["cloths"].push_back({{"nx", 8}, {"ny", 8}, {"material", "silk"}, {"origin", {0.0, 0.0, 1.0}}});
+  auto world = world_with(scene);
   const json state = world->state_json(world->frame());
   EXPECT_EQ(state["type"], "state");
   EXPECT_EQ(state["integrator"]["method"], "rk4");
   EXPECT_EQ(state["integrator"]["substeps"], "auto");
-  const json& cloth = state["cloths"][0];
-  for (const char* field :
-       {"id", "material", "width", "height", "nx", "ny", "origin", "u_axis", "v_axis", "particle_mass", "structural",
-        "shear", "flex", "gravity", "damping", "wind", "pins", "pinned", "divergence_count"})
-    EXPECT_TRUE(cloth.contains(field)) << field;
-  EXPECT_EQ(cloth["pinned"].size(), 16u);
-  // A cloth object from the state, less its read-only fields, is a valid reset command.
-  json reset = cloth;
-  for (const char* field : {"id", "pinned", "divergence_count"}) reset.erase(field);
-  if (reset["material"] == "custom") reset.erase("material");
-  reset["type"] = "reset";
-  reset["cloth"] = 0;
-  const protocol::CheckResult checked = protocol::check_message(reset.dump());
-  EXPECT_TRUE(checked.command) << checked.error.message;
+  for (const char* field : {"id", "material", "width", "height", "nx", "ny", "origin", "u_axis", "v_axis",
+                            "particle_mass", "gravity", "damping", "wind", "pins", "pinned", "divergence_count", "lattice"}) {
+    EXPECT_TRUE(state["cloths"][0].contains(field)) << field;
+    EXPECT_TRUE(state["cloths"][1].contains(field)) << field;
+  }
+  EXPECT_EQ(state["cloths"][0]["fabric"]["preset"], "canvas");
+  EXPECT_EQ(state["cloths"][0]["fabric"]["bending_u"], fabric_preset("canvas")->bending_u);
+  for (const char* field : {"structural", "shear", "flex"}) {
+    EXPECT_FALSE(state["cloths"][0].contains(field)) << field;
+    EXPECT_TRUE(state["cloths"][1].contains(field)) << field;
+  }
+  EXPECT_FALSE(state["cloths"][1].contains("fabric"));
+  EXPECT_EQ(state["cloths"][1]["material"], "silk");
+  EXPECT_EQ(state["cloths"][0]["pinned"].size(), 16u);
+  for (int id : {0, 1}) {
+    json reset = state["cloths"][id];
+    for (const char* field : {"id", "pinned", "divergence_count", "lattice"}) reset.erase(field);
+    if (reset["material"] == "custom") reset.erase("material");
+    reset["type"] = "reset";
+    reset["cloth"] = id;
+    const protocol::CheckResult checked = protocol::check_message(reset.dump());
+    ASSERT_TRUE(checked.command) << checked.error.message;
+    const ClothModel before = world->simulation().model(id);
+    ASSERT_FALSE(world->apply(*checked.command).error);
+    EXPECT_EQ(world->simulation().model(id).mass, before.mass) << id;
+    for (int f = 0; f < kSpringFamilies; ++f) EXPECT_EQ(world->simulation().model(id).springs[f].stiffness, before.springs[f].stiffness);
+    EXPECT_EQ(world->simulation().model(id).bending[1].stiffness, before.bending[1].stiffness) << id;
+    const json after = world->state_json(world->frame())["cloths"][id];
+    EXPECT_EQ(after.value("fabric", json()), state["cloths"][id].value("fabric", json())) << id;
+  }
 }
 
 TEST(ShippedScenes, EveryOneLoadsAndRunsWithoutDiverging) {

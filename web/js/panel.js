@@ -1,4 +1,5 @@
-// The control panel (lil-gui): every parameter of the selected cloth (its thickness and
+// The control panel (lil-gui): every parameter of the selected cloth (its fabric in physical
+// units, with the seed's per-spring values behind an "expert" fold; its thickness and
 // self-collision too), contact between cloths and its friction, the wind, the integrator, the
 // clock, scenes, obstacles (and their spin) and pins. Values follow the server's state messages; a change
 // made here is sent as a command, and a refusal shows as a message.
@@ -24,6 +25,8 @@ export class Panel {
     this.state = null;
     const p = (this.params = {
       scene: '', cloth: 0, material: 'canvas', pins: 'top_corners',
+      fabric: 'canvas', fabric_source: '', density: 0.35, stretch_u: 3000, stretch_v: 3000, fabric_shear: 300,
+      bending_u: 300, bending_v: 300, stretch_damping: 0.03,
       structural_k: 1000, structural_c: 0.1, shear_k: 1000, shear_c: 0.1, flex_k: 100, flex_c: 0.01,
       mass: 0.001, gravity: -9.8, damping: 0, thickness_mm: 5, self_collision: true,
       contact_between: true, contact_static: 0.3, contact_kinetic: 0.25, spin: 0,
@@ -42,15 +45,32 @@ export class Panel {
     this.clothController = gui.add(p, 'cloth', [0]).name('cloth').onChange(() => this.fromState());
 
     const cloth = gui.addFolder('Cloth');
-    cloth.add(p, 'material', MATERIALS).name('material').onChange((preset) => this.send('set_material', { ...this.clothField(), preset }));
+    // The fabric in physical units (README, "Fabric in physical units"); bending shown in µN·m.
+    const fabric = cloth.addFolder('Fabric');
+    this.fabricController = fabric.add(p, 'fabric', ['canvas']).name('preset')
+      .onChange((preset) => this.send('set_params', { ...this.clothField(), fabric: { preset } }));
+    fabric.add(p, 'fabric_source').name('source').disable();
+    const member = (key, name, lo, hi, label, scale = 1) => fabric.add(p, key, lo, hi).name(label)
+      .onFinishChange((v) => this.send('set_params', { ...this.clothField(), fabric: { [name]: v * scale } }));
+    member('density', 'density', 0.01, 2, 'density (kg/m²)');
+    member('stretch_u', 'stretch_u', 1, 1e4, 'stretch u, warp (N/m)');
+    member('stretch_v', 'stretch_v', 1, 1e4, 'stretch v, weft (N/m)');
+    member('fabric_shear', 'shear', 0.1, 1000, 'shear (N/m)');
+    member('bending_u', 'bending_u', 0.1, 1000, 'bending u (µN·m)', 1e-6);
+    member('bending_v', 'bending_v', 0.1, 1000, 'bending v (µN·m)', 1e-6);
+    member('stretch_damping', 'stretch_damping', 0, 1, 'stretch damping (N·s/m)');
+    // The seed's per-spring model: a material preset, or springs that override a fabric's.
+    const expert = cloth.addFolder('Expert: per-spring values');
+    expert.close();
+    expert.add(p, 'material', MATERIALS).name('material').onChange((preset) => this.send('set_material', { ...this.clothField(), preset }));
     const springs = (key, label) => {
-      cloth.add(p, `${key}_k`, 1, 1e5).name(`${label} k (N/m)`).onFinishChange(() => this.sendSprings(key));
-      cloth.add(p, `${key}_c`, 0, 10).name(`${label} c (N·s/m)`).onFinishChange(() => this.sendSprings(key));
+      expert.add(p, `${key}_k`, 0, 1e5).name(`${label} k (N/m)`).onFinishChange(() => this.sendSprings(key));
+      expert.add(p, `${key}_c`, 0, 10).name(`${label} c (N·s/m)`).onFinishChange(() => this.sendSprings(key));
     };
     springs('structural', 'structural');
     springs('shear', 'shear');
     springs('flex', 'flex');
-    cloth.add(p, 'mass', 1e-5, 1).name('particle mass (kg)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), particle_mass: v }));
+    expert.add(p, 'mass', 1e-5, 1).name('particle mass (kg)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), particle_mass: v }));
     cloth.add(p, 'gravity', -30, 30).name('gravity y (m/s²)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), gravity: [0, v, 0] }));
     cloth.add(p, 'damping', 0, 1).name('global damping (N·s/m)').onFinishChange((v) => this.send('set_params', { ...this.clothField(), damping: v }));
     cloth.add(p, 'pins', PIN_PRESETS).name('pins').onChange((preset) => this.send('pin', { cloth: p.cloth, preset }));
@@ -150,6 +170,8 @@ export class Panel {
       .onChange(() => this.fromState());
     this.clothController.setValue(this.params.cloth);
     this.sceneController.options(['', ...state.scenes]).onChange((name) => name && this.send('load_scene', { name }));
+    this.fabricController.options(['custom', ...state.fabric_presets.map((f) => f.name)])
+      .onChange((preset) => preset !== 'custom' && this.send('set_params', { ...this.clothField(), fabric: { preset } }));
     this.params.scene = state.scenes.includes(state.scene) ? state.scene : '';
     this.sceneController.updateDisplay();
     const obstacles = { none: -1 };
@@ -169,9 +191,28 @@ export class Panel {
     if (c && !editing) {
       if (c.material !== 'custom') p.material = c.material;
       p.pins = c.pins;
+      // A fabric's springs are the lattice's (along u), unless given per spring.
+      const lattice = { structural: 'structural_u', shear: 'shear_uv', flex: 'flex_u' };
       for (const key of ['structural', 'shear', 'flex']) {
-        p[`${key}_k`] = c[key].stiffness;
-        p[`${key}_c`] = c[key].damping;
+        const spring = c[key] ?? c.lattice[lattice[key]];
+        p[`${key}_k`] = spring.stiffness;
+        p[`${key}_c`] = spring.damping;
+      }
+      if (c.fabric) {
+        const f = c.fabric;
+        p.fabric = f.preset ?? 'custom';
+        const preset = state.fabric_presets.find((x) => x.name === f.preset);
+        p.fabric_source = preset ? preset.source : 'edited';
+        p.density = f.density;
+        p.stretch_u = f.stretch_u;
+        p.stretch_v = f.stretch_v;
+        p.fabric_shear = f.shear;
+        p.bending_u = f.bending_u * 1e6;
+        p.bending_v = f.bending_v * 1e6;
+        p.stretch_damping = f.stretch_damping;
+      } else {
+        p.fabric = 'custom';
+        p.fabric_source = 'per-spring values (expert)';
       }
       p.mass = c.particle_mass;
       p.gravity = c.gravity[1];

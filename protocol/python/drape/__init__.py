@@ -11,6 +11,7 @@ from .client import (
     Topology,
     VersionMismatch,
     connect,
+    fabric,
     spring,
     wind,
 )
@@ -29,6 +30,7 @@ __all__ = [
     "VersionMismatch",
     "connect",
     "decode_frame",
+    "fabric",
     "frame_bytes",
     "read_frames",
     "spring",

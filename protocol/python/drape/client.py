@@ -85,6 +85,34 @@ def spring(stiffness: Optional[float] = None, damping: Optional[float] = None) -
     return _fields(stiffness=stiffness, damping=damping)
 
 
+def fabric(
+    density: Optional[float] = None,
+    stretch_u: Optional[float] = None,
+    stretch_v: Optional[float] = None,
+    shear: Optional[float] = None,
+    bending_u: Optional[float] = None,
+    bending_v: Optional[float] = None,
+    stretch_damping: Optional[float] = None,
+    shear_damping: Optional[float] = None,
+    bending_damping: Optional[float] = None,
+) -> Dict[str, float]:
+    """A fabric object in physical units (omitted members are kept): density in kg/m^2;
+    stretch_u, stretch_v (warp, weft) and shear in N/m; bending_u, bending_v in N*m;
+    stretch_damping and shear_damping in N*s/m; bending_damping in N*m*s. Drape maps it onto
+    the lattice so that the cloth behaves alike at every resolution (README)."""
+    return _fields(
+        density=density,
+        stretch_u=stretch_u,
+        stretch_v=stretch_v,
+        shear=shear,
+        bending_u=bending_u,
+        bending_v=bending_v,
+        stretch_damping=stretch_damping,
+        shear_damping=shear_damping,
+        bending_damping=bending_damping,
+    )
+
+
 def wind(model: Optional[str] = None, velocity: Optional[Vector] = None, coefficient: Optional[float] = None):
     """A wind object: model ``"none"``, ``"viscous"`` (F = c (u - v) per particle, c in N*s/m)
     or ``"aerodynamic"`` (F = c A ((u - v) . n) n per triangle, c in N*s/m^3); air velocity u in m/s."""
@@ -342,6 +370,7 @@ class Client:
         self,
         cloth: Optional[int] = None,
         *,
+        fabric: Optional[Dict[str, float]] = None,
         structural: Optional[Dict[str, float]] = None,
         shear: Optional[Dict[str, float]] = None,
         flex: Optional[Dict[str, float]] = None,
@@ -354,6 +383,8 @@ class Client:
     ):
         """Changes forces of one cloth (or all, with ``cloth`` None), keeping its motion.
 
+        fabric: ``fabric(...)``, the cloth in physical units (it replaces the springs; explicit
+        structural, shear or flex given with it override its springs of that type);
         structural, shear, flex: ``spring(stiffness N/m, damping N*s/m)``; particle_mass, kg;
         gravity, m/s^2; damping, global N*s/m; wind: ``wind(model, velocity m/s, coefficient)``;
         thickness: contact thickness, m (at most half the lattice spacing); self_collision: contact
@@ -362,6 +393,7 @@ class Client:
         return await self.command(
             "set_params",
             cloth=cloth,
+            fabric=fabric,
             structural=structural,
             shear=shear,
             flex=flex,
@@ -382,7 +414,7 @@ class Client:
 
         Fields (all optional, PROTOCOL.md's ``cloth`` object): name; width, height (m); nx, ny
         (particles); particles_per_metre; origin (m), u_axis, v_axis; areal_density (kg/m^2);
-        material; pins (none, top_corners, top_edge, nail); edge_pins (a list of ``edge_pin``:
+        material; fabric (``fabric``, physical units); pins (none, top_corners, top_edge, nail); edge_pins (a list of ``edge_pin``:
         edge, angular_velocity in rad/s, angle in rad: edges held still or turning); structural,
         shear, flex (``spring``); particle_mass (kg); gravity (m/s^2); damping (N*s/m); wind
         (``wind``); thickness (m) and self_collision for contact.

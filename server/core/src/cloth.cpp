@@ -116,6 +116,12 @@ std::string validate(const ClothSpec& unresolved, long max_particles) {
                                       [](const EdgePin& e) { return !(std::isfinite(e.angle) && e.angle >= 0.0); });
              turn != spec.edge_pins.end()) {
     out << "edge_pins[" << turn - spec.edge_pins.begin() << "].angle must be a finite number >= 0 rad";
+  } else if (spec.fabric && (spec.nx < 2 || spec.ny < 2)) {
+    out << "a fabric needs a lattice of at least 2 x 2 particles, got " << spec.nx << " x " << spec.ny;
+  } else if (auto fabric = spec.fabric ? validate(*spec.fabric, spec.width / (spec.nx - 1), spec.height / (spec.ny - 1))
+                                       : std::string();
+             !fabric.empty()) {
+    out << fabric;
   } else if (auto material = validate(spec.material); !material.empty()) {
     out << material;
   } else if (auto forces = validate(spec.forces); !forces.empty()) {
@@ -133,6 +139,51 @@ void apply_material(ClothModel& model, const Material& material) {
     family.damping = s.damping;
   }
 }
+
+// The fabric's lattice (see Fabric and the README's derivation). A cell of s_u x s_v (area
+// A = s_u s_v, diagonal d) holds one structural spring of each direction and two shear springs;
+// a spring of stiffness k along the unit direction a, of rest length L, stores
+// 1/2 k L^2 (a . e a)^2 under a uniform strain e. Summed over the cell and divided by A:
+//   C_uu = k_u s_u / s_v + 2 k_s s_u^3 / (s_v d^2),  C_vv likewise,
+//   G    = 2 k_s s_u s_v / d^2                       (the e_uv and e_uu e_vv terms alike),
+// so k_s = G d^2 / (2 s_u s_v), and the shear springs carry G s_u^2 / s_v^2 of C_uu:
+//   k_u = (C_uu - G s_u^2 / s_v^2) s_v / s_u,   k_v = (C_vv - G s_v^2 / s_u^2) s_u / s_v.
+// Damping maps as stiffness does (the forces are linear in the strain rate alike). A line along u
+// stands for a strip s_v wide: K_u = B_u s_v / s_u^3, K_v = B_v s_u / s_v^3 (BendingFamily).
+// The particles share the fabric's mass equally: m = rho W H / (nx ny).
+namespace {
+void apply_fabric(ClothModel& m, const ClothSpec& spec) {
+  const Fabric& f = *spec.fabric;
+  const double su = m.cell_u, sv = m.cell_v, d2 = su * su + sv * sv;
+  const double to_shear = d2 / (2.0 * su * sv);
+  const double u_share = su * su / (sv * sv), v_share = sv * sv / (su * su);
+  for (SpringFamily& family : m.springs) {
+    const bool along_u = family.dj == 0;
+    switch (family.type) {
+      case SpringType::structural:
+        if (spec.overrides.structural) break;
+        family.stiffness = along_u ? (f.stretch_u - f.shear * u_share) * sv / su : (f.stretch_v - f.shear * v_share) * su / sv;
+        family.damping = along_u ? (f.stretch_damping - f.shear_damping * u_share) * sv / su
+                                 : (f.stretch_damping - f.shear_damping * v_share) * su / sv;
+        break;
+      case SpringType::shear:
+        if (spec.overrides.shear) break;
+        family.stiffness = f.shear * to_shear;
+        family.damping = f.shear_damping * to_shear;
+        break;
+      case SpringType::flex:
+        if (spec.overrides.flex) break;
+        family.stiffness = family.damping = 0.0;
+        break;
+    }
+  }
+  m.bending[0].stiffness = f.bending_u * sv / (su * su * su);
+  m.bending[0].damping = f.bending_damping * sv / (su * su * su);
+  m.bending[1].stiffness = f.bending_v * su / (sv * sv * sv);
+  m.bending[1].damping = f.bending_damping * su / (sv * sv * sv);
+  m.mass = f.density * spec.width * spec.height / (spec.nx * spec.ny);
+}
+}  // namespace
 
 ClothModel make_cloth_model(const ClothSpec& unresolved) {
   const ClothSpec spec = resolve_lattice(unresolved);
@@ -154,6 +205,7 @@ ClothModel make_cloth_model(const ClothSpec& unresolved) {
       {0, 2, SpringType::flex, 2.0 * m.cell_v},
   }};
   apply_material(m, spec.material);
+  if (spec.fabric) apply_fabric(m, spec);
   m.forces = spec.forces;
   m.thickness = spec.thickness ? *spec.thickness : kThicknessPerSpacing * smallest_spacing(spec);
   m.self_collision = spec.self_collision;

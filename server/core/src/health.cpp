@@ -173,6 +173,9 @@ bool Simulation::World::conserves_energy(const ClothData& d) const {
   for (const SpringFamily& f : m.springs) {
     if (f.damping > 0.0) return false;
   }
+  for (const BendingFamily& b : m.bending) {
+    if (b.damping > 0.0) return false;
+  }
   for (const Pin& p : d.pins) {
     if (p.grabbed || p.velocity != Vec3::Zero() || p.angular_velocity != Vec3::Zero()) return false;
   }

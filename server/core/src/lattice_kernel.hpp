@@ -25,6 +25,7 @@ namespace drape::detail {
 
 constexpr int kRingDepth = 3;      // element rows j-2, j-1, j
 constexpr int kAeroTriangles = 2;  // per lattice quad
+constexpr int kBendingFamilies = 2;  // along u, along v
 constexpr int kPad = 8;            // zero guard entries each side of a ring row (|di| <= 2); one
                                    // cache line, so that every row starts on a 64-byte boundary
 constexpr int kLine = 8;           // doubles per 64-byte cache line
@@ -74,7 +75,7 @@ class KernelScratch {
   void resize(int nx) {
     m_nx = nx;
     m_stride = padded_stride(nx);
-    const int rows = kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + 1 + 3;
+    const int rows = kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3 + 1 + 3;
     m_storage.assign(static_cast<std::size_t>(rows) * m_stride);
   }
   int nx() const { return m_nx; }
@@ -84,8 +85,14 @@ class KernelScratch {
   double* aero(int slot, int triangle, int comp) {
     return row(kRingDepth * kSpringFamilies * 3 + (slot * kAeroTriangles + triangle) * 3 + comp);
   }
-  const double* zeros() { return row(kRingDepth * (kSpringFamilies + kAeroTriangles) * 3); }
-  double* accel(int comp) { return row(kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + 1 + comp); }
+  // K D + c dD/dt of bending family b's triple starting at (i, j).
+  double* bending(int slot, int family, int comp) {
+    return row(kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + (slot * kBendingFamilies + family) * 3 + comp);
+  }
+  const double* zeros() { return row(kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3); }
+  double* accel(int comp) {
+    return row(kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3 + 1 + comp);
+  }
 
  private:
   double* row(int k) { return m_storage.data() + static_cast<std::size_t>(k) * m_stride + kPad; }
@@ -131,6 +138,31 @@ void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
     fx[i] = s * dx;
     fy[i] = s * dy;
     fz[i] = s * dz;
+  }
+}
+
+// Bending triples of one family starting in row j, i in [0, hi): with
+//   D = x_p2 - 2 x_p1 + x_p0  (p_k = (i + k di, j + k dj)),  g = K D + c dD/dt,
+// the force is -g on p0 and p2 and +2 g on p1 (BendingFamily). Undamped (kDamped false): no
+// velocities read.
+template <bool kDamped>
+void bending_row(const BendingFamily& fam, const RowSource& x, const RowSource& v, int j, int hi,
+                 KernelScratch& s, int slot, int family) {
+  const double k = fam.stiffness;
+  const double c = fam.damping;
+  for (int comp = 0; comp < 3; ++comp) {
+    const double* __restrict x0 = x.row(comp, j);
+    const double* __restrict x1 = x.row(comp, j + fam.dj) + fam.di;
+    const double* __restrict x2 = x.row(comp, j + 2 * fam.dj) + 2 * fam.di;
+    const double* __restrict v0 = v.row(comp, j);
+    const double* __restrict v1 = v.row(comp, j + fam.dj) + fam.di;
+    const double* __restrict v2 = v.row(comp, j + 2 * fam.dj) + 2 * fam.di;
+    double* __restrict g = s.bending(slot, family, comp);
+    for (int i = 0; i < hi; ++i) {
+      double out = k * ((x2[i] - x1[i]) - (x1[i] - x0[i]));
+      if constexpr (kDamped) out += c * ((v2[i] - v1[i]) - (v1[i] - v0[i]));
+      g[i] = out;
+    }
   }
 }
 
@@ -189,6 +221,13 @@ inline double aero_coefficient(const ClothModel& m) { return has_aero(m) ? m.for
 inline double viscous_coefficient(const ClothModel& m) {
   return has_viscous_wind(m) ? m.forces.wind.coefficient : 0.0;
 }
+// A spring family of zero stiffness and damping, and a bending family of zero stiffness, is left
+// out of the kernel (a fabric has no flex springs; the seed's model no bending): its element
+// rows are not computed and the sums read zeros in their place.
+inline bool runs_family(const ClothModel& m, const SpringFamily& f) {
+  return f.stiffness != 0.0 || f.damping != 0.0 || !m.skip_inactive_terms;
+}
+inline bool has_bending(const ClothModel& m) { return m.bending[0].stiffness > 0.0 || m.bending[1].stiffness > 0.0; }
 inline int family_lo(const SpringFamily& f) { return std::max(0, -f.di); }
 inline int family_hi(const SpringFamily& f, int nx) { return nx - std::max(0, f.di); }
 
@@ -198,7 +237,7 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
   const int slot = j % kRingDepth;
   for (int f = 0; f < kSpringFamilies; ++f) {
     const SpringFamily& fam = m.springs[f];
-    if (j + fam.dj >= m.ny || j + fam.dj < first_needed) continue;
+    if (j + fam.dj >= m.ny || j + fam.dj < first_needed || !runs_family(m, fam)) continue;
     const int lo = family_lo(fam), hi = family_hi(fam, m.nx);
     double* const out[3] = {s.spring(slot, f, 0), s.spring(slot, f, 1), s.spring(slot, f, 2)};
     if (fam.damping > 0.0 || !m.skip_inactive_terms) {
@@ -210,12 +249,25 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
   if (runs_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) {
     aero_row(m.forces.wind.velocity, aero_coefficient(m), x, v, m.nx, j, s, slot);
   }
+  if (!has_bending(m)) return;
+  for (int b = 0; b < kBendingFamilies; ++b) {
+    const BendingFamily& fam = m.bending[b];
+    const int last_row = j + 2 * fam.dj;
+    const int hi = m.nx - 2 * fam.di;
+    if (last_row >= m.ny || last_row < first_needed || hi <= 0) continue;
+    if (fam.damping > 0.0) {
+      bending_row<true>(fam, x, v, j, hi, s, slot, b);
+    } else {
+      bending_row<false>(fam, x, v, j, hi, s, slot, b);
+    }
+  }
 }
 
 // a = F / m + g for row j, F the sum of the six spring families (out of row j: +f, into row j
-// from row j - dj: -f), the aerodynamic triangles of quad rows j and j-1, viscous wind
-// c_w (u - v) and global damping -c_d v. Writes out[c][i] (by default s.accel()).
-template <bool kAero, bool kViscous>
+// from row j - dj: -f), the bending triples that hold particle (i, j) as p0, p1 or p2
+// (-g + 2 g - g, BendingFamily), the aerodynamic triangles of quad rows j and j-1, viscous
+// wind c_w (u - v) and global damping -c_d v. Writes out[c][i] (by default s.accel()).
+template <bool kAero, bool kViscous, bool kBending>
 void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
   const int nx = m.nx;
   const int slot = j % kRingDepth;
@@ -228,9 +280,22 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
     const double* in[kSpringFamilies];
     for (int f = 0; f < kSpringFamilies; ++f) {
       const SpringFamily& fam = m.springs[f];
-      out[f] = j + fam.dj < m.ny ? s.spring(slot, f, c) : zeros;
-      in[f] = (j - fam.dj >= 0 ? s.spring((j - fam.dj) % kRingDepth, f, c) : zeros) - fam.di;
+      const bool runs = runs_family(m, fam);
+      out[f] = runs && j + fam.dj < m.ny ? s.spring(slot, f, c) : zeros;
+      in[f] = (runs && j - fam.dj >= 0 ? s.spring((j - fam.dj) % kRingDepth, f, c) : zeros) - fam.di;
     }
+    // Bending along u: the triples of row j starting at i (p0), i - 1 (p1), i - 2 (p2) (the
+    // row's entries past nx - 3 and the padding before it are zeros). Along v: those starting
+    // at rows j, j - 1, j - 2, if they exist.
+    const auto bending_row_of = [&](int b, int owner) {
+      const bool exists = kBending && m.bending[b].stiffness > 0.0 && owner >= 0 && owner + 2 * m.bending[b].dj < m.ny &&
+                          m.nx - 2 * m.bending[b].di > 0;
+      return exists ? s.bending(owner % kRingDepth, b, c) : zeros;
+    };
+    const double* bu = bending_row_of(0, j);
+    const double* bv0 = bending_row_of(1, j);
+    const double* bv1 = bending_row_of(1, j - 1);
+    const double* bv2 = bending_row_of(1, j - 2);
     const double* aa = kAero && j + 1 < m.ny ? s.aero(slot, 0, c) : zeros;  // quad row j
     const double* ab = kAero && j + 1 < m.ny ? s.aero(slot, 1, c) : zeros;
     const double* pa = kAero && j >= 1 ? s.aero((j - 1) % kRingDepth, 0, c) : zeros;  // quad row j-1
@@ -245,6 +310,9 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
       // Summed as a tree (short dependency chains): by family type, then out minus in.
       double f = ((out[0][i] + out[1][i]) + (out[2][i] + out[3][i]) + (out[4][i] + out[5][i])) -
                  ((in[0][i] + in[1][i]) + (in[2][i] + in[3][i]) + (in[4][i] + in[5][i]));
+      if constexpr (kBending) {
+        f += (2.0 * bu[i - 1] - (bu[i] + bu[i - 2])) + (2.0 * bv1[i] - (bv0[i] + bv2[i]));
+      }
       if constexpr (kAero) {
         // p00 of quad i (A, B), p10 of quad i-1 (A); p11 of quad i-1 below (A, B), p01 of quad i below (B).
         f += (aa[i] + ab[i] + aa[i - 1]) + (pa[i - 1] + pb[i - 1] + pb[i]);
@@ -255,14 +323,21 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
   }
 }
 
-inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
+template <bool kBending>
+void finish_row_with(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
   const bool aero = runs_aero(m);
   const bool viscous = runs_viscous_wind(m);
   if (aero) {
-    viscous ? finish_row_impl<true, true>(m, v, j, s, out_rows) : finish_row_impl<true, false>(m, v, j, s, out_rows);
+    viscous ? finish_row_impl<true, true, kBending>(m, v, j, s, out_rows)
+            : finish_row_impl<true, false, kBending>(m, v, j, s, out_rows);
   } else {
-    viscous ? finish_row_impl<false, true>(m, v, j, s, out_rows) : finish_row_impl<false, false>(m, v, j, s, out_rows);
+    viscous ? finish_row_impl<false, true, kBending>(m, v, j, s, out_rows)
+            : finish_row_impl<false, false, kBending>(m, v, j, s, out_rows);
   }
+}
+
+inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
+  has_bending(m) ? finish_row_with<true>(m, v, j, s, out_rows) : finish_row_with<false>(m, v, j, s, out_rows);
 }
 
 // Calls sink(j, a) for each row j in [row_begin, row_end), in order, where a[c][i] is the

@@ -26,7 +26,7 @@ void for_each_spring(const ClothModel& m, F&& f) {
 
 inline double spring_length(const Field3& x, int p, int q) { return (x.row(q) - x.row(p)).matrix().norm(); }
 
-// E = sum 1/2 m |v|^2 + sum_springs 1/2 k (L - L0)^2 - sum m g . x
+// E = sum 1/2 m |v|^2 + sum_springs 1/2 k (L - L0)^2 + sum_triples 1/2 K |D|^2 - sum m g . x
 inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
   Energy e;
   e.kinetic = 0.5 * m.mass * v.square().sum();
@@ -34,6 +34,15 @@ inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
     const double stretch = spring_length(x, p, q) - fam.rest_length;
     e.elastic += 0.5 * fam.stiffness * stretch * stretch;
   });
+  for (const BendingFamily& fam : m.bending) {
+    if (!(fam.stiffness > 0.0)) continue;
+    for (int j = 0; j + 2 * fam.dj < m.ny; ++j) {
+      for (int i = 0; i + 2 * fam.di < m.nx; ++i) {
+        const int p0 = m.index(i, j), p1 = m.index(i + fam.di, j + fam.dj), p2 = m.index(i + 2 * fam.di, j + 2 * fam.dj);
+        e.elastic += 0.5 * fam.stiffness * (x.row(p2) - 2.0 * x.row(p1) + x.row(p0)).matrix().squaredNorm();
+      }
+    }
+  }
   for (int c = 0; c < 3; ++c) e.gravity -= m.mass * m.forces.gravity[c] * x.col(c).sum();
   return e;
 }

@@ -172,9 +172,25 @@ void Simulation::set_state(ClothId id, const Field3& positions, const Field3& ve
 }
 
 void Simulation::set_material(ClothId id, const Material& material) {
+  ClothSpec spec = m_world->cloth(id).data.spec;
+  spec.material = material;
+  spec.fabric.reset();
+  set_mechanics(id, spec);
+}
+
+void Simulation::set_mechanics(ClothId id, const ClothSpec& spec) {
   ClothEntry& e = m_world->cloth(id);
-  e.data.spec.material = material;
-  apply_material(e.data.model, material);
+  ClothSpec& kept = e.data.spec;
+  kept.material = spec.material;
+  kept.fabric = spec.fabric;
+  kept.overrides = spec.overrides;
+  kept.particle_mass = spec.particle_mass;
+  kept.areal_density = spec.areal_density;
+  assert(validate(kept).empty());
+  const ClothModel rebuilt = make_cloth_model(kept);
+  e.data.model.springs = rebuilt.springs;
+  e.data.model.bending = rebuilt.bending;
+  e.data.model.mass = rebuilt.mass;
   m_world->rebuild(e);
 }
 

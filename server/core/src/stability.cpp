@@ -203,6 +203,20 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
         cxy += c * nx * ny;
         cyy += c * ny * ny;
       }
+      // Bending (BendingFamily) is isotropic in space: the second difference D has the symbol
+      // -2 (1 - cos(theta . d)), so it adds K (2 (1 - cos(theta . d)))^2 I to K(theta), and
+      // c times the same to C(theta), out of the plane too. The shape does not align it.
+      double bending_c = 0.0;
+      for (const BendingFamily& bend : model.bending) {
+        if (!(bend.stiffness > 0.0) || 2 * bend.di >= model.nx || 2 * bend.dj >= model.ny) continue;
+        const double phase = 2.0 * (1.0 - std::cos(tx * bend.di + ty * bend.dj));
+        kxx += bend.stiffness * phase * phase;
+        kyy += bend.stiffness * phase * phase;
+        kzz += bend.stiffness * phase * phase;
+        bending_c += bend.damping * phase * phase;
+      }
+      cxx += bending_c;
+      cyy += bending_c;
       // In-plane eigenpairs: lambda = mean +- radius, eigenvector (kxy, lambda - kxx) or, when
       // kxy = 0, the coordinate axes.
       const double mean = 0.5 * (kxx + kyy);
@@ -226,7 +240,7 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
         const double damping = (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
         modes[count++] = {std::max(0.0, lambda), damping / model.mass + uniform_gamma};
       }
-      modes[count++] = {kzz, uniform_gamma + normal_gamma};
+      modes[count++] = {kzz, uniform_gamma + normal_gamma + bending_c / model.mass};
       for (const Mode& mode : modes) {
         const double omega = std::sqrt(mode.lambda / model.mass);
         if (mode.lambda > best_lambda) {

@@ -56,6 +56,15 @@ struct ClothSpec {
   double particle_mass = 1e-3;       // kg per particle, > 0; ignored if areal_density > 0
   double areal_density = 0.0;        // kg/m^2; if > 0, particle mass = rho * w * h / (nx * ny)
   Material material{{1000.0, 0.1}, {1000.0, 0.1}, {1000.0, 0.1}};
+  // A fabric in physical units: if set, it gives the particle mass (from its density; mass and
+  // areal_density above are then unused), the structural and shear springs and lattice bending
+  // (see make_cloth_model), and no flex springs; except that the spring types marked in
+  // `overrides` take material's per-spring values instead (flex springs then act beside the
+  // bending).
+  std::optional<Fabric> fabric;
+  struct SpringOverrides {
+    bool structural = false, shear = false, flex = false;
+  } overrides;
   ExternalForces forces{};
   PinPreset pins = PinPreset::none;
   std::vector<EdgePin> edge_pins;  // pinned after the preset's pins (a particle in both: the edge's)
@@ -93,6 +102,21 @@ struct SpringFamily {
 };
 constexpr int kSpringFamilies = 6;
 
+// Lattice bending along one direction (Volino and Magnenat-Thalmann 2006, "Simple linear bending
+// stiffness in particle systems", on the lattice's lines): every three consecutive particles
+// p0 = (i, j), p1 = (i + di, j + dj), p2 = (i + 2 di, j + 2 dj) store
+//   E = 1/2 K |D|^2,  D = x_p2 - 2 x_p1 + x_p0,
+// and feel the force -K D (p0 and p2) and +2 K D (p1), plus the damping -c dD/dt likewise. On a
+// line of spacing s bent to a curvature kappa, |D| = s^2 kappa to second order in s kappa, so
+// K = B w / s^3 (w the width of cloth a line stands for) stores B kappa^2 / 2 per unit area.
+// The force is linear in the positions: no rest angle, no square root, constant Jacobian.
+struct BendingFamily {
+  int di = 0;
+  int dj = 0;
+  double stiffness = 0.0;  // K, N/m (0: none)
+  double damping = 0.0;    // c, N*s/m
+};
+
 // The constant part of a cloth that a step reads: topology, rest lengths, mass, stiffness and
 // forces. Rebuilt (cheaply) whenever a parameter changes.
 struct ClothModel {
@@ -101,7 +125,8 @@ struct ClothModel {
   double mass = 0.0;    // m, kg per particle
   double cell_u = 0.0;  // lattice spacing along u, m
   double cell_v = 0.0;  // lattice spacing along v, m
-  std::array<SpringFamily, kSpringFamilies> springs{};
+  std::array<SpringFamily, kSpringFamilies> springs{};  // a family of zero k and c: none
+  std::array<BendingFamily, 2> bending{{{1, 0}, {0, 1}}};  // along u, along v
   ExternalForces forces{};
   // The force kernel leaves out the passes of terms that add nothing (wind of zero coefficient,
   // the damping of undamped springs). Turned off only to measure what that saves (drape bench

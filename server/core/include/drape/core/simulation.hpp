@@ -170,7 +170,12 @@ class Simulation {
   const Field3& velocities(ClothId id) const;  // (n x 3), m/s
   void set_state(ClothId id, const Field3& positions, const Field3& velocities);
 
+  // The seed's per-spring material (a cloth given as a fabric leaves it: its mass then comes from
+  // particle_mass or areal_density again).
   void set_material(ClothId id, const Material& material);
+  // The cloth's elastic make-up and mass as the spec gives them: material, fabric, overrides,
+  // particle_mass and areal_density (the spec must be valid for the cloth's lattice).
+  void set_mechanics(ClothId id, const ClothSpec& spec);
   void set_forces(ClothId id, const ExternalForces& forces);
   void set_particle_mass(ClothId id, double mass);
   // Its surface for contact: thickness (unset: the default for its lattice) and self-contact.
