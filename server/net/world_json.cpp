@@ -132,9 +132,11 @@ void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
   if (fields.contains("particle_mass")) {
     spec.particle_mass = fields["particle_mass"].get<double>();
     spec.areal_density = 0.0;
-    if (spec.fabric) {  // a fabric's mass is its density's: this mass per particle sets it
-      const ClothSpec lattice = resolve_lattice(spec);
-      spec.fabric->density = spec.particle_mass * lattice.nx * lattice.ny / (lattice.width * lattice.height);
+    // A fabric's mass is its density's: a particle's tile of s_u x s_v (make_cloth_model) sets it,
+    // unless the command's fabric gives its own density.
+    if (spec.fabric && !(fields.contains("fabric") && fields["fabric"].contains("density"))) {
+      const ClothModel lattice = make_cloth_model(spec);
+      spec.fabric->density = spec.particle_mass / (lattice.cell_u * lattice.cell_v);
     }
   }
   read_vec(fields, "gravity", spec.forces.gravity);
@@ -191,7 +193,8 @@ void apply_cloth_fields(const json& fields, ClothSpec& spec, ClothLabel& label) 
   }
   apply_parameters(fields, spec, label);
   read(fields, "areal_density", spec.areal_density);
-  if (spec.fabric && fields.contains("areal_density")) spec.fabric->density = spec.areal_density;
+  if (spec.fabric && fields.contains("areal_density") && !(fields.contains("fabric") && fields["fabric"].contains("density")))
+    spec.fabric->density = spec.areal_density;
 }
 
 void apply_integrator(const json& fields, Stepping& stepping) {

@@ -174,3 +174,20 @@ test('the page reconnects after the server restarts and shows everything again',
   assert.ok(pixels.count > 2000, `cloth pixels after reconnecting: ${pixels.count}`);
   await screenshot('6-reconnected');
 });
+
+test('the materials scene shows the four fabrics unlike each other after 3 s', async () => {
+  await page.getByLabel('scene', { exact: true }).selectOption('materials');
+  await waitFor(page, () => window.drape.state.scene === 'materials' && window.drape.state.cloths.length === 4, null,
+    'the materials scene');
+  const first = await page.evaluate(() => window.drape.state.frame);
+  await waitFor(page, (f) => window.drape.counters.lastFrame >= f + 180, first, '3 s of frames');
+  // Each fabric's lowest point, from the frames the page shows: canvas swings as a board, silk and
+  // knit fall limp, rubber bounces; they spread over more than 5 cm.
+  const lowest = await page.evaluate(() => window.drape.state.cloths.map((c) => {
+    let low = Infinity;
+    for (let k = 0; k < c.nx * c.ny; k++) low = Math.min(low, window.drape.particle(c.id, k)[1]);
+    return low;
+  }));
+  assert.ok(Math.max(...lowest) - Math.min(...lowest) > 0.05, `lowest points ${lowest}`);
+  await screenshot('7-materials');
+});

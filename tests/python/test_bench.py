@@ -37,6 +37,28 @@ class Bench(unittest.TestCase):
                 self.assertEqual(svg.tag, SVG + "svg")
                 self.assertGreater(len(svg.findall(f".//{SVG}circle")), 3, name)
 
+    def test_fabric(self):
+        suite, files = self.run_suite("fabric")
+        self.check_files(suite, files)
+        strips = suite["tables"]["fabric_cantilever"]
+        self.assertEqual({r["preset"] for r in strips} >= {"canvas", "silk", "denim", "jersey"}, True)
+        by_case = {}
+        for r in strips:
+            # The standard's procedure: the overhang is read where its chord makes 41.5 degrees.
+            self.assertAlmostEqual(r["angle_deg"], 41.5, delta=0.06, msg=r)
+            self.assertAlmostEqual(r["bending_length_cm"], r["overhang_cm"] / 2, delta=1e-9)
+            by_case.setdefault((r["preset"], r["strip"]), {})[r["cells"]] = r["error_percent"]
+        for case, errors in by_case.items():
+            # Converging at first order: doubling the cells halves the error, every fabric alike.
+            self.assertLess(abs(errors[32]), abs(errors[16]), case)
+            self.assertAlmostEqual(errors[16] / errors[32], 2.0, delta=0.3, msg=case)
+            self.assertLess(abs(errors[32]), 12.0, case)
+        for r in suite["tables"]["fabric_resolution"]:
+            self.assertLess(r["distance_mm"], 30.0, r)  # hanging 1 m squares, 16^2 to 64^2
+        lowest = {r["cloth"]: r["lowest_point_m"] for r in suite["tables"]["fabric_materials"]}
+        self.assertEqual(set(lowest), {"canvas", "silk", "knit", "rubber"})
+        self.assertGreater(max(lowest.values()) - min(lowest.values()), 0.05)
+
     def test_precision(self):
         suite, files = self.run_suite("precision")
         self.check_files(suite, files)

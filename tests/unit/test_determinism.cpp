@@ -123,10 +123,10 @@ std::uint64_t run_fabric(Method method, Executor* executor) {
 }
 
 const test::Golden kFabricGolden[] = {
-    {Method::rk4, 0xbeb44b13066a0f8eull},
-    {Method::velocity_verlet, 0x14778267920181f7ull},
-    {Method::symplectic_euler, 0x1898e92ee65f0430ull},
-    {Method::dopri5, 0x545aafcd8d91e256ull},
+    {Method::rk4, 0x0cbfb38e8f7fe008ull},
+    {Method::velocity_verlet, 0x84a95a7cc8cc2ee6ull},
+    {Method::symplectic_euler, 0x762aca178114cc6full},
+    {Method::dopri5, 0xf8bda5235763f714ull},
 };
 
 TEST(Determinism, FabricGoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_fabric, kFabricGolden); }

@@ -165,12 +165,12 @@ TEST(Fabric, StabilityBoundCoversBending) {
   }
 }
 
-// The lattice's values: the fabric's mass is shared equally, no flex springs, and a spring type
-// marked as overridden keeps the per-spring material.
+// The lattice's values: a particle's mass is its tile's, rho s_u s_v; no flex springs; and a
+// spring type marked as overridden keeps the per-spring material.
 TEST(Fabric, MapsMassAndKeepsOverriddenSprings) {
   ClothSpec spec = fabric_cloth(21, 11, 1.0, 0.5);
   ClothModel m = make_cloth_model(spec);
-  EXPECT_DOUBLE_EQ(m.mass * 21 * 11, 0.15 * 1.0 * 0.5);
+  EXPECT_DOUBLE_EQ(m.mass, 0.15 * (1.0 / 20) * (0.5 / 10));
   for (const SpringFamily& family : m.springs) {
     if (family.type == SpringType::flex) {
       EXPECT_EQ(family.stiffness, 0.0);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <sstream>
 
 #include "suites.hpp"
 
@@ -16,6 +17,7 @@ using SuiteFunction = std::function<bench::SuiteResult(const bench::BenchOptions
 
 const std::map<std::string, SuiteFunction>& suites() {
   static const std::map<std::string, SuiteFunction> all{{"contact", bench::contact_suite},
+                                                        {"fabric", bench::fabric_suite},
                                                         {"precision", bench::precision_suite},
                                                         {"skip", bench::skip_suite},
                                                         {"stability", bench::stability_suite},
@@ -33,6 +35,13 @@ bool write_file(const std::filesystem::path& path, const std::string& content) {
 }  // namespace
 
 namespace bench {
+nlohmann::json read_scene(const std::string& name) {
+  std::ifstream in(std::string(DRAPE_SCENE_DIR) + "/" + name + ".json", std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return nlohmann::json::parse(text.str());
+}
+
 void progress(const BenchOptions& options, const char* format, ...) {
   if (!options.progress) return;
   std::va_list args;

@@ -19,10 +19,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <numeric>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -39,13 +37,6 @@ using nlohmann::json;
 
 constexpr double kFrame = 1.0 / 60.0;  // s
 constexpr double kLeastDistanceRatio = 0.5;
-
-json read_scene(const std::string& name) {
-  std::ifstream in(std::string(DRAPE_SCENE_DIR) + "/" + name + ".json", std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
 
 // The scene with every cloth n x n (its size in metres kept), and contact on or off.
 json sized(json scene, int n, bool contact) {

@@ -15,6 +15,9 @@ struct BenchOptions {
   std::vector<int> sizes;           // contact: the scenes' cloths n x n at these n (empty: the run's own)
 };
 
+// A shipped scene (protocol/scenes/<name>.json) as JSON.
+nlohmann::json read_scene(const std::string& name);
+
 // Prints a progress line on stderr (when options.progress).
 void progress(const BenchOptions& options, const char* format, ...) __attribute__((format(printf, 2, 3)));
 
@@ -32,6 +35,9 @@ SuiteResult skip_suite(const BenchOptions& options);
 // That no two triangles of cloth surfaces ever intersect (counted exactly, every frame) in the
 // contact scenes and a tunnelling sweep up to 20 m/s, and what contact handling costs.
 SuiteResult contact_suite(const BenchOptions& options);
+// The textile tests on the fabric presets (the cantilever's recovered bending rigidity) and how
+// far a fabric's rest shape depends on the lattice's resolution.
+SuiteResult fabric_suite(const BenchOptions& options);
 // Frames/s and MB/s to 1, 10 and 50 clients, command-to-effect latency, server CPU per client,
 // against a `drape serve` child process over loopback.
 SuiteResult stream_suite(const BenchOptions& options);

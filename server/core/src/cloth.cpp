@@ -150,7 +150,10 @@ void apply_material(ClothModel& model, const Material& material) {
 //   k_u = (C_uu - G s_u^2 / s_v^2) s_v / s_u,   k_v = (C_vv - G s_v^2 / s_u^2) s_u / s_v.
 // Damping maps as stiffness does (the forces are linear in the strain rate alike). A line along u
 // stands for a strip s_v wide: K_u = B_u s_v / s_u^3, K_v = B_v s_u / s_v^3 (BendingFamily).
-// The particles share the fabric's mass equally: m = rho W H / (nx ny).
+// Every particle stands for a tile of s_u x s_v, as every line stands for a strip of one
+// spacing: m = rho s_u s_v, so that load and stiffness agree everywhere (a cloth of nx x ny
+// particles is, for both, nx s_u x ny s_v of fabric: half a spacing more on each side than its
+// outline, an error of first order in the spacing).
 namespace {
 void apply_fabric(ClothModel& m, const ClothSpec& spec) {
   const Fabric& f = *spec.fabric;
@@ -181,7 +184,7 @@ void apply_fabric(ClothModel& m, const ClothSpec& spec) {
   m.bending[0].damping = f.bending_damping * sv / (su * su * su);
   m.bending[1].stiffness = f.bending_v * su / (sv * sv * sv);
   m.bending[1].damping = f.bending_damping * su / (sv * sv * sv);
-  m.mass = f.density * spec.width * spec.height / (spec.nx * spec.ny);
+  m.mass = f.density * m.cell_u * m.cell_v;
 }
 }  // namespace
 

@@ -56,7 +56,7 @@ struct ClothSpec {
   double particle_mass = 1e-3;       // kg per particle, > 0; ignored if areal_density > 0
   double areal_density = 0.0;        // kg/m^2; if > 0, particle mass = rho * w * h / (nx * ny)
   Material material{{1000.0, 0.1}, {1000.0, 0.1}, {1000.0, 0.1}};
-  // A fabric in physical units: if set, it gives the particle mass (from its density; mass and
+  // A fabric in physical units: if set, it gives the particle mass (a cell of fabric; mass and
   // areal_density above are then unused), the structural and shear springs and lattice bending
   // (see make_cloth_model), and no flex springs; except that the spring types marked in
   // `overrides` take material's per-spring values instead (flex springs then act beside the
