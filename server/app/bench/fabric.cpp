@@ -261,7 +261,7 @@ SuiteResult fabric_suite(const BenchOptions& o) {
       double ratio = 1.0;  // where the search for the overhang starts, over 2 c
       for (int n : cells) {
         progress(o, "fabric: cantilever %s along %s, %d cells", name.c_str(), along_v ? "v" : "u", n);
-        const Cantilever c = cantilever(f, n, ratio, &pool);
+        const Cantilever c = cantilever(f, n, ratio, nullptr);  // a strip of at most 9 x 130: one thread
         // The error is of first order in the spacing: at twice the cells, about half as far from 1.
         const double found = c.overhang / (2.0 * std::cbrt(f.bending_u / (f.density * kGravity)));
         ratio = 1.0 - 0.5 * (1.0 - found);
