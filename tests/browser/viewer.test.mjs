@@ -122,6 +122,11 @@ test('two viewers see the same cloth, and a change made in one shows in the othe
     // The fabric's values and its source show in the panel, in physical units.
     assert.equal(Number(await other.getByLabel('density (kg/m²)', { exact: true }).inputValue()), 0.2);
     assert.match(await other.getByLabel('source', { exact: true }).inputValue(), /seed's knit/);
+    // Back to the per-spring canvas, rebuilt at rest: the soft knit swings into folds that would
+    // lie between the camera and the particle the next test aims at.
+    await page.evaluate(() => window.drape.request({ type: 'reset', cloth: 0, material: 'canvas' }));
+    await waitFor(other, () => window.drape.state.cloths[0].material === 'canvas' && !window.drape.state.cloths[0].fabric,
+      null, 'the canvas again');
     assert.equal(await other.evaluate(() => window.drape.state.obstacles.length), 1); // the sphere too
     const viewers = await waitFor(page, () => window.drape.latestStats?.clients === 2 && window.drape.latestStats.clients,
       null, 'two viewers in the stats');
