@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "drape/core/material.hpp"
 
@@ -29,21 +30,22 @@ void apply_spring(const json& fields, const char* name, SpringCoefficients& spri
   label.material = "custom";
 }
 
-// A fabric's member by its protocol name.
-double fabric_member(const Fabric& f, std::string_view name) {
-  if (name == "density") return f.density;
-  if (name == "stretch_u") return f.stretch_u;
-  if (name == "stretch_v") return f.stretch_v;
-  if (name == "shear") return f.shear;
-  if (name == "bending_u") return f.bending_u;
-  if (name == "bending_v") return f.bending_v;
-  if (name == "stretch_damping") return f.stretch_damping;
-  if (name == "shear_damping") return f.shear_damping;
-  return f.bending_damping;
-}
+// A fabric's members by their protocol names.
+constexpr std::pair<const char*, double Fabric::*> kFabricMembers[] = {
+    {"density", &Fabric::density},
+    {"stretch_u", &Fabric::stretch_u},
+    {"stretch_v", &Fabric::stretch_v},
+    {"shear", &Fabric::shear},
+    {"bending_u", &Fabric::bending_u},
+    {"bending_v", &Fabric::bending_v},
+    {"stretch_damping", &Fabric::stretch_damping},
+    {"shear_damping", &Fabric::shear_damping},
+    {"bending_damping", &Fabric::bending_damping},
+};
 
 // A fabric (from its preset, if one is named, else from the cloth's current fabric) replaces the
-// springs' overrides; its omitted fields keep the current fabric's values.
+// springs' overrides; its omitted fields keep the current fabric's values. The label keeps the
+// preset's name while every member given equals the preset's.
 void apply_fabric(const json& fields, ClothSpec& spec, ClothLabel& label) {
   const auto it = fields.find("fabric");
   if (it == fields.end()) return;
@@ -53,34 +55,20 @@ void apply_fabric(const json& fields, ClothSpec& spec, ClothLabel& label) {
     f = *fabric_preset(preset->get<std::string>());
     label.fabric = preset->get<std::string>();
   }
-  for (const char* member : {"density", "stretch_u", "stretch_v", "shear", "bending_u", "bending_v",
-                             "stretch_damping", "shear_damping", "bending_damping"}) {
-    if (it->contains(member) && (*it)[member] != fabric_member(f, member)) label.fabric = "custom";
+  for (const auto& [name, member] : kFabricMembers) {
+    const auto value = it->find(name);
+    if (value == it->end()) continue;
+    if (value->get<double>() != f.*member) label.fabric = "custom";
+    f.*member = value->get<double>();
   }
-  read(*it, "density", f.density);
-  read(*it, "stretch_u", f.stretch_u);
-  read(*it, "stretch_v", f.stretch_v);
-  read(*it, "shear", f.shear);
-  read(*it, "bending_u", f.bending_u);
-  read(*it, "bending_v", f.bending_v);
-  read(*it, "stretch_damping", f.stretch_damping);
-  read(*it, "shear_damping", f.shear_damping);
-  read(*it, "bending_damping", f.bending_damping);
   spec.fabric = f;
   spec.overrides = {};
   label.material = "custom";
 }
 
 json fabric_json(const Fabric& f, const std::string& preset) {
-  json out{{"density", f.density},
-          {"stretch_u", f.stretch_u},
-          {"stretch_v", f.stretch_v},
-          {"shear", f.shear},
-          {"bending_u", f.bending_u},
-          {"bending_v", f.bending_v},
-          {"stretch_damping", f.stretch_damping},
-          {"shear_damping", f.shear_damping},
-          {"bending_damping", f.bending_damping}};
+  json out = json::object();
+  for (const auto& [name, member] : kFabricMembers) out[name] = f.*member;
   if (preset != "custom") out["preset"] = preset;
   return out;
 }

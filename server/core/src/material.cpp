@@ -87,14 +87,18 @@ std::string check(const SpringCoefficients& s, const char* name) {
   return out.str();
 }
 
+// The names of a table of named entries, in its order.
+template <class Table>
+std::vector<std::string> names_of(const Table& table) {
+  std::vector<std::string> out;
+  for (const auto& entry : table) out.emplace_back(entry.name);
+  return out;
+}
+
 }  // namespace
 
 const std::vector<std::string>& material_preset_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const auto& preset : kPresets) out.emplace_back(preset.name);
-    return out;
-  }();
+  static const std::vector<std::string> names = names_of(kPresets);
   return names;
 }
 
@@ -114,11 +118,7 @@ std::string validate(const Material& material) {
 }
 
 const std::vector<std::string>& fabric_preset_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const NamedFabric& f : kFabrics) out.emplace_back(f.name);
-    return out;
-  }();
+  static const std::vector<std::string> names = names_of(kFabrics);
   return names;
 }
 
