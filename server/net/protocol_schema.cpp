@@ -142,7 +142,16 @@ const ObjectDef& fabric_def() {
        number("stretch_damping", "N*s/m", "viscous membrane damping, at least the shear damping's share", 0, 1e6,
               false, "0.01"),
        number("shear_damping", "N*s/m", "viscous shear damping", 0, 1e6, false, "0"),
-       number("bending_damping", "N*m*s", "viscous bending damping", 0, 1e3, false, "0")}};
+       number("bending_damping", "N*m*s", "viscous bending damping", 0, 1e3, false, "0"),
+       number("relaxation_time", "s",
+              "damping as a relaxation time tau instead of values: stretch_damping = tau min(stretch_u, stretch_v), "
+              "shear_damping = tau shear, bending_damping = tau min(bending_u, bending_v), from this command's "
+              "stiffnesses; a damping given in the same command wins (not kept: the state reports the values)",
+              0, 1.0),
+       boolean("buckling",
+               "compressed structural springs buckle: past a cell's buckling load they give way along the "
+               "circular-arc curve (README, \"Buckling\") instead of resisting as in tension",
+               "true")}};
   return def;
 }
 

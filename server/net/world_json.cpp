@@ -1,7 +1,9 @@
 #include "world_json.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 #include <utility>
 
 #include "drape/core/material.hpp"
@@ -61,6 +63,24 @@ void apply_fabric(const json& fields, ClothSpec& spec, ClothLabel& label) {
     if (value->get<double>() != f.*member) label.fabric = "custom";
     f.*member = value->get<double>();
   }
+  if (const auto buckling = it->find("buckling"); buckling != it->end()) {
+    if (buckling->get<bool>() != f.buckling) label.fabric = "custom";
+    f.buckling = buckling->get<bool>();
+  }
+  // Damping as a relaxation time tau: each viscous value is tau times its stiffness (the
+  // smaller stretch for the one stretch damping), unless the command gives that value itself.
+  if (const auto relaxation = it->find("relaxation_time"); relaxation != it->end()) {
+    const double tau = relaxation->get<double>();
+    const std::tuple<const char*, double Fabric::*, double> dampings[] = {
+        {"stretch_damping", &Fabric::stretch_damping, tau * std::min(f.stretch_u, f.stretch_v)},
+        {"shear_damping", &Fabric::shear_damping, tau * f.shear},
+        {"bending_damping", &Fabric::bending_damping, tau * std::min(f.bending_u, f.bending_v)}};
+    for (const auto& [name, member, value] : dampings) {
+      if (it->contains(name)) continue;
+      if (value != f.*member) label.fabric = "custom";
+      f.*member = value;
+    }
+  }
   spec.fabric = f;
   spec.overrides = {};
   label.material = "custom";
@@ -69,6 +89,7 @@ void apply_fabric(const json& fields, ClothSpec& spec, ClothLabel& label) {
 json fabric_json(const Fabric& f, const std::string& preset) {
   json out = json::object();
   for (const auto& [name, member] : kFabricMembers) out[name] = f.*member;
+  out["buckling"] = f.buckling;
   if (preset != "custom") out["preset"] = preset;
   return out;
 }
@@ -77,8 +98,14 @@ json fabric_json(const Fabric& f, const std::string& preset) {
 json lattice_json(const ClothModel& m) {
   json out = json::object();
   const char* names[kSpringFamilies] = {"structural_u", "structural_v", "shear_uv", "shear_vu", "flex_u", "flex_v"};
-  for (int f = 0; f < kSpringFamilies; ++f)
-    out[names[f]] = {{"stiffness", m.springs[f].stiffness}, {"damping", m.springs[f].damping}};
+  for (int f = 0; f < kSpringFamilies; ++f) {
+    const SpringFamily& family = m.springs[f];
+    out[names[f]] = {{"stiffness", family.stiffness}, {"damping", family.damping}};
+    if (family.buckling_load > 0.0) {
+      out[names[f]]["buckling_load"] = family.buckling_load;
+      out[names[f]]["buckling_onset"] = family.buckling_onset;
+    }
+  }
   out["bending_u"] = {{"stiffness", m.bending[0].stiffness}, {"damping", m.bending[0].damping}};
   out["bending_v"] = {{"stiffness", m.bending[1].stiffness}, {"damping", m.bending[1].damping}};
   return out;

@@ -13,7 +13,9 @@
 // rate, so its value is in seconds and the console prints it with a prefix, e.g. "54.1ns".
 //
 // BM_StepFabric/rk4/<n>/threads:<t> is BM_Step on the same cloth given as the default fabric
-// (lattice bending, no flex springs): the cost of a fabric's step against the seed's springs.
+// (lattice bending, no flex springs, buckling structural springs): the cost of a fabric's step
+// against the seed's springs. BM_StepFabricLinear is the same fabric without buckling: the two
+// differ by buckling's cost.
 //
 // BM_StableStepEstimate/<method>/128 times drape::estimate_stability for the 128 x 128 hanging
 // cloth, which the core runs on every parameter change.
@@ -42,11 +44,18 @@ constexpr double kDopriTolerance = 1e-6;
 // diverges some 30 steps after its flat start, so its batches stop well before that.
 int restore_interval(drape::Method method) { return method == drape::Method::explicit_euler ? 1 : 64; }
 
-void bm_step(benchmark::State& state, drape::Method method, int n, int threads, bool fabric) {
+// The cloth's make-up: the seed's per-spring material, or the default fabric with or without
+// buckling.
+enum class MakeUp { springs, fabric, linear_fabric };
+
+void bm_step(benchmark::State& state, drape::Method method, int n, int threads, MakeUp make_up) {
   std::optional<drape::ThreadPool> pool;  // declared before the simulation, which uses it
   drape::Simulation sim;
   drape::ClothSpec spec = drape::scenes::hanging_cloth(n);
-  if (fabric) spec.fabric = drape::Fabric{};
+  if (make_up != MakeUp::springs) {
+    spec.fabric = drape::Fabric{};
+    spec.fabric->buckling = make_up == MakeUp::fabric;
+  }
   const drape::ClothId id = sim.add_cloth(spec);
   sim.set_sleep(drape::SleepSettings{false});
   if (threads > 1) {
@@ -117,19 +126,23 @@ void register_benchmarks() {
         const std::string name =
             "BM_Step/" + method_name + "/" + std::to_string(n) + "/threads:" + std::to_string(threads);
         auto* b = benchmark::RegisterBenchmark(
-            name.c_str(), [=](benchmark::State& state) { bm_step(state, method, n, threads, false); });
+            name.c_str(), [=](benchmark::State& state) { bm_step(state, method, n, threads, MakeUp::springs); });
         b->Unit(benchmark::kMicrosecond);
         if (threads > 1) b->UseRealTime();
       }
     }
   }
-  for (const int n : {64, 128, 256}) {
-    for (const int threads : {1, 2}) {
-      const std::string name = "BM_StepFabric/rk4/" + std::to_string(n) + "/threads:" + std::to_string(threads);
-      auto* b = benchmark::RegisterBenchmark(
-          name.c_str(), [=](benchmark::State& state) { bm_step(state, drape::Method::rk4, n, threads, true); });
-      b->Unit(benchmark::kMicrosecond);
-      if (threads > 1) b->UseRealTime();
+  for (const auto& [prefix, make_up] : {std::pair{"BM_StepFabric", MakeUp::fabric},
+                                        std::pair{"BM_StepFabricLinear", MakeUp::linear_fabric}}) {
+    for (const int n : {64, 128, 256}) {
+      for (const int threads : {1, 2}) {
+        const std::string name = std::string(prefix) + "/rk4/" + std::to_string(n) + "/threads:" + std::to_string(threads);
+        auto* b = benchmark::RegisterBenchmark(name.c_str(), [=, make_up = make_up](benchmark::State& state) {
+          bm_step(state, drape::Method::rk4, n, threads, make_up);
+        });
+        b->Unit(benchmark::kMicrosecond);
+        if (threads > 1) b->UseRealTime();
+      }
     }
   }
   for (const drape::Method method : drape::all_methods()) {

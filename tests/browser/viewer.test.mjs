@@ -122,6 +122,12 @@ test('two viewers see the same cloth, and a change made in one shows in the othe
     // The fabric's values and its source show in the panel, in physical units.
     assert.equal(Number(await other.getByLabel('density (kg/m²)', { exact: true }).inputValue()), 0.2);
     assert.match(await other.getByLabel('source', { exact: true }).inputValue(), /seed's knit/);
+    // Buckling toggles from the panel: off, the knit is no longer the preset.
+    assert.equal(await other.getByLabel('buckling', { exact: true }).isChecked(), true);
+    await control('buckling').uncheck();
+    await waitFor(other, () => window.drape.state.cloths[0].fabric?.buckling === false, null, 'buckling off in the other viewer');
+    assert.equal(await other.getByLabel('buckling', { exact: true }).isChecked(), false);
+    assert.equal(await other.getByLabel('preset', { exact: true }).inputValue(), 'custom');
     // Back to the per-spring canvas, rebuilt at rest: the soft knit swings into folds that would
     // lie between the camera and the particle the next test aims at.
     await page.evaluate(() => window.drape.request({ type: 'reset', cloth: 0, material: 'canvas' }));

@@ -109,7 +109,7 @@ HELPER_CALLS = {
     "set_params": (
         (0,),
         dict(
-            fabric=drape.fabric(density=0.15, stretch_u=800, bending_v=2e-5, bending_damping=1e-7),
+            fabric=drape.fabric(density=0.15, stretch_u=800, bending_v=2e-5, bending_damping=1e-7, relaxation_time=1e-5, buckling=False),
             structural=drape.spring(2000, 0.1),
             shear=drape.spring(stiffness=1500),
             flex=drape.spring(damping=0.05),

@@ -2,6 +2,7 @@ include(GoogleTest)
 
 add_executable(drape_core_tests
   test_analytic_spring.cpp
+  test_buckling.cpp
   test_cloth_contact.cpp
   test_collisions.cpp
   test_convergence.cpp

@@ -94,8 +94,8 @@ void expect_golden_everywhere(Run run, const test::Golden (&goldens)[N]) {
 
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_scene, kGolden); }
 
-// A fabric (bending triples, no flex springs) draped over a sphere from
-// two corners: the bending rows are banded like the springs'.
+// A fabric (bending triples, no flex springs, buckling structural springs) draped over a sphere
+// from two corners: the bending rows are banded like the springs'.
 std::uint64_t run_fabric(Method method, Executor* executor) {
   Simulation sim;
   sim.set_sleep(SleepSettings{false});
@@ -123,10 +123,10 @@ std::uint64_t run_fabric(Method method, Executor* executor) {
 }
 
 const test::Golden kFabricGolden[] = {
-    {Method::rk4, 0x0cbfb38e8f7fe008ull},
-    {Method::velocity_verlet, 0x84a95a7cc8cc2ee6ull},
-    {Method::symplectic_euler, 0x762aca178114cc6full},
-    {Method::dopri5, 0xf8bda5235763f714ull},
+    {Method::rk4, 0x153db59e26842b79ull},
+    {Method::velocity_verlet, 0xa59833684cee64a3ull},
+    {Method::symplectic_euler, 0x8e10cd55f72ea117ull},
+    {Method::dopri5, 0xde1089ecfb161e65ull},
 };
 
 TEST(Determinism, FabricGoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_fabric, kFabricGolden); }

@@ -8,7 +8,9 @@
 
 #include "drape/core/accelerations.hpp"
 #include "drape/core/stability.hpp"
+#include "gradient_check.hpp"
 #include "measure.hpp"
+#include "test_support.hpp"
 
 namespace drape {
 namespace {
@@ -16,13 +18,7 @@ namespace {
 // A flat W x H cloth in the xy plane without gravity, given as a fabric with distinct warp and
 // weft stiffnesses.
 ClothSpec fabric_cloth(int nx, int ny, double width = 1.0, double height = 0.6) {
-  ClothSpec spec;
-  spec.nx = nx;
-  spec.ny = ny;
-  spec.width = width;
-  spec.height = height;
-  spec.origin = Vec3::Zero();
-  spec.forces.gravity = Vec3::Zero();
+  ClothSpec spec = test::flat_sheet(nx, ny, width, height);
   Fabric f;
   f.density = 0.15;
   f.stretch_u = 500.0;
@@ -136,19 +132,7 @@ TEST(Fabric, BendingForcesAreTheEnergysGradient) {
   for (int p = 0; p < x.rows(); ++p) {
     for (int c = 0; c < 3; ++c) x(p, c) += jitter(rng);
   }
-  const Field3 f = forces_at(m, x);
-  const double eps = 1e-6;
-  for (int p = 0; p < x.rows(); ++p) {
-    for (int c = 0; c < 3; ++c) {
-      Field3 plus = x, minus = x;
-      plus(p, c) += eps;
-      minus(p, c) -= eps;
-      const double gradient =
-          (detail::energy(m, plus, Field3::Zero(x.rows(), 3)).elastic - detail::energy(m, minus, Field3::Zero(x.rows(), 3)).elastic) /
-          (2.0 * eps);
-      ASSERT_NEAR(f(p, c), -gradient, 1e-6 * (1.0 + std::abs(gradient))) << "particle " << p << " component " << c;
-    }
-  }
+  test::expect_forces_are_the_energys_gradient(m, x, 1e-6);
 }
 
 // The stable-step bound stays an upper bound of the finite cloth's highest frequency when

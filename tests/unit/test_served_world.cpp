@@ -84,6 +84,11 @@ TEST(ServedWorld, FabricsMapOntoTheLatticeAndBadOnesChangeNothing) {
   EXPECT_DOUBLE_EQ(sim.model(0).mass, 0.25 / (15.0 * 15.0));  // a tile of the 1 m square's 15 x 15 cells
   json cloth = world->state_json(world->frame())["cloths"][0];
   EXPECT_EQ(cloth["fabric"]["stretch_v"], 600.0);
+  // Buckling, on by default, reports each structural family's buckling load b = B w / L0^2 and onset.
+  EXPECT_EQ(cloth["fabric"]["buckling"], true);
+  EXPECT_DOUBLE_EQ(cloth["lattice"]["structural_u"]["buckling_load"].get<double>(), 4e-5 * (1.0 / 15.0) / std::pow(1.0 / 15.0, 2));
+  EXPECT_DOUBLE_EQ(cloth["lattice"]["structural_v"]["buckling_onset"].get<double>(), sim.model(0).springs[1].buckling_onset);
+  EXPECT_FALSE(cloth["lattice"]["shear_uv"].contains("buckling_load"));
   // Omitted: kept from the cloth's fabric, the canvas preset of a cloth that named none.
   EXPECT_EQ(cloth["fabric"]["stretch_damping"], fabric_preset("canvas")->stretch_damping);
   EXPECT_FALSE(cloth["fabric"].contains("preset"));  // its members differ from the preset's now
@@ -102,6 +107,21 @@ TEST(ServedWorld, FabricsMapOntoTheLatticeAndBadOnesChangeNothing) {
   EXPECT_EQ(sim.model(0).springs[4].stiffness, 5.0);
   cloth = world->state_json(world->frame())["cloths"][0];
   EXPECT_EQ(cloth["flex"]["stiffness"], 5.0);
+  // Damping as a relaxation time: each damping is tau times its stiffness, but for one given.
+  ASSERT_FALSE(world
+                   ->apply(command({{"type", "set_params"},
+                                    {"fabric", {{"relaxation_time", 1e-3}, {"stretch_u", 700.0}, {"shear_damping", 0.5}}}}))
+                   .error);
+  EXPECT_DOUBLE_EQ(sim.spec(0).fabric->stretch_damping, 1e-3 * 600.0);  // the smaller stretch, v's
+  EXPECT_EQ(sim.spec(0).fabric->shear_damping, 0.5);
+  EXPECT_DOUBLE_EQ(sim.spec(0).fabric->bending_damping, 1e-3 * 2e-5);
+  // Buckling off: the structural springs are linear in compression, and the lattice says so.
+  ASSERT_FALSE(world->apply(command({{"type", "set_params"}, {"fabric", {{"buckling", false}}}})).error);
+  EXPECT_EQ(sim.model(0).springs[0].buckling_load, 0.0);
+  EXPECT_EQ(sim.spec(0).fabric->bending_u, 8e-5);
+  cloth = world->state_json(world->frame())["cloths"][0];
+  EXPECT_EQ(cloth["fabric"]["buckling"], false);
+  EXPECT_FALSE(cloth["lattice"]["structural_u"].contains("buckling_load"));
   // Refused, by field, and nothing changes.
   const ClothModel before = sim.model(0);
   for (const auto& [bad, field] : {std::pair{json{{"density", -1.0}}, "density"}, std::pair{json{{"shear", 0.0}}, "shear"},

@@ -41,6 +41,18 @@ inline void run_frames(Simulation& sim, int frames, double frame) {
   for (int f = 0; f < frames; ++f) sim.advance(frame);
 }
 
+// A flat nx x ny lattice of width x height (m) in the xy plane from the origin, without gravity.
+inline ClothSpec flat_sheet(int nx, int ny, double width, double height) {
+  ClothSpec spec;
+  spec.nx = nx;
+  spec.ny = ny;
+  spec.width = width;
+  spec.height = height;
+  spec.origin = Vec3::Zero();
+  spec.forces.gravity = Vec3::Zero();
+  return spec;
+}
+
 // A chain of two particles, 2 x 1: exactly one structural spring (no gravity by default).
 inline ClothSpec two_particles(double rest_length, double stiffness, double damping, double mass) {
   ClothSpec spec;

@@ -26,7 +26,7 @@ export class Panel {
     const p = (this.params = {
       scene: '', cloth: 0, material: 'canvas', pins: 'top_corners',
       fabric: 'canvas', fabric_source: '', density: 0.35, stretch_u: 3000, stretch_v: 3000, fabric_shear: 300,
-      bending_u: 300, bending_v: 300, stretch_damping: 0.03,
+      bending_u: 300, bending_v: 300, stretch_damping: 0.03, buckling: true,
       structural_k: 1000, structural_c: 0.1, shear_k: 1000, shear_c: 0.1, flex_k: 100, flex_c: 0.01,
       mass: 0.001, gravity: -9.8, damping: 0, thickness_mm: 5, self_collision: true,
       contact_between: true, contact_static: 0.3, contact_kinetic: 0.25, spin: 0,
@@ -59,6 +59,9 @@ export class Panel {
     member('bending_u', 'bending_u', 0.1, 1000, 'bending u (µN·m)', 1e-6);
     member('bending_v', 'bending_v', 0.1, 1000, 'bending v (µN·m)', 1e-6);
     member('stretch_damping', 'stretch_damping', 0, 1, 'stretch damping (N·s/m)');
+    // Buckling (README, "Buckling"): compressed cells give way instead of resisting as in tension.
+    this.bucklingController = fabric.add(p, 'buckling').name('buckling')
+      .onChange((buckling) => this.send('set_params', { ...this.clothField(), fabric: { buckling } }));
     // The seed's per-spring model: a material preset, or springs that override a fabric's.
     const expert = cloth.addFolder('Expert: per-spring values');
     expert.close();
@@ -210,6 +213,7 @@ export class Panel {
         p.bending_u = f.bending_u * 1e6;
         p.bending_v = f.bending_v * 1e6;
         p.stretch_damping = f.stretch_damping;
+        p.buckling = f.buckling;
       } else {
         p.fabric = 'custom';
         p.fabric_source = 'per-spring values (expert)';

@@ -95,11 +95,15 @@ def fabric(
     stretch_damping: Optional[float] = None,
     shear_damping: Optional[float] = None,
     bending_damping: Optional[float] = None,
-) -> Dict[str, float]:
+    relaxation_time: Optional[float] = None,
+    buckling: Optional[bool] = None,
+) -> Dict[str, Any]:
     """A fabric object in physical units (omitted members are kept): density in kg/m^2;
     stretch_u, stretch_v (warp, weft) and shear in N/m; bending_u, bending_v in N*m;
-    stretch_damping and shear_damping in N*s/m; bending_damping in N*m*s. Drape maps it onto
-    the lattice so that the cloth behaves alike at every resolution (README)."""
+    stretch_damping and shear_damping in N*s/m; bending_damping in N*m*s (or all three as a
+    relaxation_time tau in s: each damping tau times its stiffness); buckling (compressed
+    structural springs give way past their cells' buckling load; on by default). Drape maps it
+    onto the lattice so that the cloth behaves alike at every resolution (README)."""
     return _fields(
         density=density,
         stretch_u=stretch_u,
@@ -110,6 +114,8 @@ def fabric(
         stretch_damping=stretch_damping,
         shear_damping=shear_damping,
         bending_damping=bending_damping,
+        relaxation_time=relaxation_time,
+        buckling=buckling,
     )
 
 

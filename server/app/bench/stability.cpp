@@ -9,8 +9,9 @@
 //    symplectic Euler and velocity Verlet, with omega_max the finite cloth's exact highest
 //    frequency. Explicit Euler is unstable for undamped springs at every h: it is run at 1 % of
 //    RK4's estimate and must be found unstable.
-// 2. Random stress: many random scenes (sizes, materials, masses, pins, wind, obstacles, moving
-//    obstacles, grabs, and large parameter jumps in mid-run) in auto-substep mode, with every
+// 2. Random stress: many random scenes (sizes, per-spring materials and masses, fabrics that
+//    buckle or not, pins, wind, obstacles, moving obstacles, grabs, and large parameter jumps in
+//    mid-run) in auto-substep mode, with every
 //    method but explicit Euler (unstable for undamped springs: no step makes it safe). The core
 //    must detect no divergence (the auto step keeps every method stable), and an independent
 //    check after every frame (non-finite values, speed, strain) must find none the core missed.
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <stdexcept>
 
 #include "drape/core/scenes.hpp"
 #include "drape/core/simulation.hpp"
@@ -130,6 +132,38 @@ double log_uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
 }
 
+// A random fabric for a cloth of spec's size and lattice: light to heavy, limp to stiff, of
+// any shear, its stretch strong enough to hold its weight over its size with 25 % strain and to
+// exceed the shear springs' larger share 1.5 times (validate), viscously damped with a relaxation time
+// from 1 us to 1 ms or not at all, and mostly buckling. Its stiffnesses are held to those that
+// keep the lattice's highest frequency within the per-spring scenes' (k / m <= 1e9 s^-2, k about
+// C for stretch and 16 B / s^2 for bending, m = rho s^2), so that its frames take as many steps.
+Fabric random_fabric(std::mt19937_64& rng, const ClothSpec& spec) {
+  auto pick = [&](int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng); };
+  constexpr double g = 9.8;  // m/s^2
+  const double su = spec.width / (spec.nx - 1), sv = spec.height / (spec.ny - 1);  // m
+  Fabric f;
+  f.density = log_uniform(rng, 0.02, 0.5);
+  const double s2 = su * sv;                         // m^2
+  const double most_stiffness = 1e9 * f.density * s2 * s2 / std::max(su * su, sv * sv);  // N/m, k / m <= 1e9
+  const double most_bending = most_stiffness * std::min(su * su, sv * sv) / 16.0;        // N*m
+  f.shear = log_uniform(rng, 1.0, std::clamp(most_stiffness / 10.0, 2.0, 1e3));
+  // Both stretches exceed both shear shares: the one stretch damping, tau min(C_uu, C_vv), then
+  // exceeds the shear damping's share in each direction too.
+  const double share = std::max(su * su / (sv * sv), sv * sv / (su * su));
+  const double least = std::max(4.0 * f.density * g * std::max(spec.width, spec.height), 1.5 * f.shear * share);  // N/m
+  f.stretch_u = log_uniform(rng, least, std::max(std::min(1e5, most_stiffness), 2.0 * least));
+  f.stretch_v = log_uniform(rng, least, std::max(std::min(1e5, most_stiffness), 2.0 * least));
+  f.bending_u = log_uniform(rng, 1e-7, std::max(std::min(1e-3, most_bending), 2e-7));
+  f.bending_v = log_uniform(rng, 1e-7, std::max(std::min(1e-3, most_bending), 2e-7));
+  const double relaxation = pick(4) == 0 ? 0.0 : log_uniform(rng, 1e-6, 1e-3);  // s
+  f.stretch_damping = relaxation * std::min(f.stretch_u, f.stretch_v);
+  f.shear_damping = relaxation * f.shear;
+  f.bending_damping = pick(2) == 0 ? 0.0 : relaxation * std::min(f.bending_u, f.bending_v);
+  f.buckling = pick(4) != 0;
+  return f;
+}
+
 // One random scene of the stress run, built from `rng`, physically valid: the static stretch of
 // a cloth under its weight, and under the wind's push, stays near 25 % (a softer or heavier
 // cloth stretches past the strain limit of a healthy cloth without any numerical fault), and no
@@ -152,29 +186,37 @@ void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
     spec.origin = Vec3(uniform(-1, 0) + 2.5 * c, uniform(0, 1.5), uniform(-0.5, 0.5));
     spec.u_axis = Vec3(1, 0, uniform(-0.5, 0.5)).normalized();
     spec.v_axis = pick(2) ? Vec3(0, 1, 0) : Vec3(0, 0, -1);
-    spec.particle_mass = log_uniform(rng, 1e-4, 1e-1);
     const double spacing = std::min(spec.width / (spec.nx - 1), spec.height / (spec.ny - 1));  // m
-    // The top row holds up the others: ny m g <= 0.25 k spacing.
-    const double k_least = 4.0 * spec.ny * spec.particle_mass * g / spacing;
-    spec.material.structural.stiffness = log_uniform(rng, std::max(1e1, k_least), std::max(1e5, 2.0 * k_least));
-    spec.material.shear.stiffness = log_uniform(rng, 1e1, 1e5);
-    spec.material.flex.stiffness = log_uniform(rng, 1e1, 1e5);
-    for (SpringCoefficients* s : {&spec.material.structural, &spec.material.shear, &spec.material.flex}) {
-      // damping ratio from 0 to 0.5 of critical, sometimes exactly 0
-      s->damping = pick(4) == 0 ? 0.0 : uniform(0.0, 0.5) * 2.0 * std::sqrt(s->stiffness * spec.particle_mass);
+    double stretch_stiffness = 0.0;  // N/m, of a structural spring (about, for a fabric)
+    if (pick(3) == 0) {
+      spec.fabric = random_fabric(rng, spec);
+      stretch_stiffness = std::min(spec.fabric->stretch_u, spec.fabric->stretch_v);
+    } else {
+      spec.particle_mass = log_uniform(rng, 1e-4, 1e-1);
+      // The top row holds up the others: ny m g <= 0.25 k spacing.
+      const double k_least = 4.0 * spec.ny * spec.particle_mass * g / spacing;
+      spec.material.structural.stiffness = log_uniform(rng, std::max(1e1, k_least), std::max(1e5, 2.0 * k_least));
+      spec.material.shear.stiffness = log_uniform(rng, 1e1, 1e5);
+      spec.material.flex.stiffness = log_uniform(rng, 1e1, 1e5);
+      for (SpringCoefficients* s : {&spec.material.structural, &spec.material.shear, &spec.material.flex}) {
+        // damping ratio from 0 to 0.5 of critical, sometimes exactly 0
+        s->damping = pick(4) == 0 ? 0.0 : uniform(0.0, 0.5) * 2.0 * std::sqrt(s->stiffness * spec.particle_mass);
+      }
+      stretch_stiffness = spec.material.structural.stiffness;
     }
     spec.forces.damping = pick(2) ? 0.0 : uniform(0.0, 0.02);
     if (const int wind = pick(3); wind > 0) {
       const Vec3 u(uniform(-20, 20), uniform(-5, 5), uniform(-20, 20));  // m/s
       // The push per particle, c |u| (viscous) or c spacing^2 |u| (aerodynamic), is held like
       // the weight: ny times it at most 0.25 k spacing.
-      const double push_most = 0.25 * spec.material.structural.stiffness * spacing / spec.ny;  // N
+      const double push_most = 0.25 * stretch_stiffness * spacing / spec.ny;  // N
       const double c_most = push_most / (u.norm() * (wind == 1 ? 1.0 : spacing * spacing));
       spec.forces.wind = Wind{wind == 1 ? WindModel::viscous : WindModel::aerodynamic, u,
                               std::min(c_most, log_uniform(rng, 1e-4, 1e-1))};
     }
     spec.pins = static_cast<PinPreset>(pick(4));
     spec.self_collision = false;
+    if (const std::string why = validate(spec); !why.empty()) throw std::logic_error("stress scene: " + why);
     sim.add_cloth(spec);
   }
   Aabb cloths_box;
@@ -219,24 +261,38 @@ void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
   sim.set_sleep(SleepSettings{pick(2) == 0});
 }
 
-// A large change in mid-run: stiffness 10x softer to 100x stiffer, particles 100x lighter to
-// 10x heavier (the stiff and light directions raise the highest frequency tenfold), a grab
+// A large change in mid-run: stiffness 10x softer to 100x stiffer, particles (a fabric's
+// density) 100x lighter to 10x heavier (the stiff and light directions raise the highest frequency tenfold), a grab
 // towards a point up to 0.5 m away, or an obstacle dragged by 5 cm.
 void jump(std::mt19937_64& rng, Simulation& sim) {
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   const ClothId id = sim.cloth_ids().front();
   switch (std::uniform_int_distribution<int>(0, 3)(rng)) {
     case 0: {
-      Material m = sim.spec(id).material;
       const double factor = log_uniform(rng, 1e-1, 1e2);
+      if (ClothSpec spec = sim.spec(id); spec.fabric) {
+        Fabric& f = *spec.fabric;  // every stiffness scaled alike keeps the fabric valid
+        for (double* stiffness : {&f.stretch_u, &f.stretch_v, &f.shear, &f.bending_u, &f.bending_v})
+          *stiffness = std::min(1e8, *stiffness * factor);
+        if (validate(spec).empty()) sim.set_mechanics(id, spec);
+        break;
+      }
+      Material m = sim.spec(id).material;
       for (SpringCoefficients* s : {&m.structural, &m.shear, &m.flex})
         s->stiffness = std::min(1e7, s->stiffness * factor);
       sim.set_material(id, m);
       break;
     }
-    case 1:
-      sim.set_particle_mass(id, std::clamp(sim.spec(id).particle_mass * log_uniform(rng, 1e-2, 1e1), 1e-6, 1.0));
+    case 1: {
+      const double factor = log_uniform(rng, 1e-2, 1e1);
+      if (ClothSpec spec = sim.spec(id); spec.fabric) {
+        spec.fabric->density = std::clamp(spec.fabric->density * factor, 1e-3, 1e2);
+        sim.set_mechanics(id, spec);
+        break;
+      }
+      sim.set_particle_mass(id, std::clamp(sim.spec(id).particle_mass * factor, 1e-6, 1.0));
       break;
+    }
     case 2: {
       const int particle = std::uniform_int_distribution<int>(0, sim.model(id).particle_count() - 1)(rng);
       const bool pinned = std::any_of(sim.pins(id).begin(), sim.pins(id).end(),
@@ -353,11 +409,13 @@ SuiteResult stability_suite(const BenchOptions& o) {
   struct Tally {
     long scenes = 0, frames = 0, steps = 0, detected = 0, recovered = 0, undetected = 0, scenes_detected = 0;
     std::string first_detected, first_undetected;
+    int first_quiet = -1;  // the first scene without a detected divergence
   } auto_mode, control;
   auto run_scene = [&](int s, bool forced, Tally& t) {
     std::mt19937_64 rng(1000003ull * static_cast<unsigned long long>(s) + 17);
     Simulation sim;
     build_stress_scene(rng, sim);
+    double frame_length = frame;  // s
     const int jump_frame = std::uniform_int_distribution<int>(3, frames - 3)(rng);
     if (forced) {
       Stepping stepping = sim.stepping();
@@ -369,12 +427,15 @@ SuiteResult stability_suite(const BenchOptions& o) {
       stepping.dt = 10.0 * least;
       sim.set_stepping(stepping);
       sim.set_sleep(SleepSettings{false});
+      // Frames at least a step long, so that every step is the full 10x (a coarse, heavy fabric
+      // can have a stable step of more than a tenth of a frame).
+      frame_length = std::max(frame, stepping.dt);
     }
     ++t.scenes;
     bool any = false;
     for (int f = 0; f < frames; ++f) {
       if (f == jump_frame && !forced) jump(rng, sim);
-      const FrameReport report = sim.advance(frame);
+      const FrameReport report = sim.advance(frame_length);
       ++t.frames;
       t.steps += report.substeps;
       for (ClothId id : sim.cloth_ids()) {
@@ -392,6 +453,7 @@ SuiteResult stability_suite(const BenchOptions& o) {
       }
     }
     t.scenes_detected += any ? 1 : 0;
+    if (!any && t.first_quiet < 0) t.first_quiet = s;
   };
   for (int s = 0; s < scenes; ++s) {
     if (s % 50 == 0) progress(o, "stability: random scenes %d..%d of %d", s + 1, std::min(scenes, s + 50), scenes);
@@ -420,7 +482,8 @@ SuiteResult stability_suite(const BenchOptions& o) {
   result.check("random stress: every control scene's divergence detected and recovered",
                control.scenes_detected == control.scenes && control.recovered == control.detected,
                std::to_string(control.scenes_detected) + " of " + std::to_string(control.scenes) + " scenes caught, " +
-                   std::to_string(control.recovered) + " of " + std::to_string(control.detected) + " recovered");
+                   std::to_string(control.recovered) + " of " + std::to_string(control.detected) + " recovered" +
+                   (control.first_quiet < 0 ? "" : " (first missed: scene " + std::to_string(control.first_quiet) + ")"));
   result.check("random stress: no undetected divergence", auto_mode.undetected + control.undetected == 0,
                std::to_string(auto_mode.undetected + control.undetected) +
                    (auto_mode.first_undetected.empty() ? "" : " (first: " + auto_mode.first_undetected + ")"));

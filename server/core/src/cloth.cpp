@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "buckling.hpp"
 #include "names.hpp"
 
 namespace drape {
@@ -154,6 +155,8 @@ void apply_material(ClothModel& model, const Material& material) {
 // spacing: m = rho s_u s_v, so that load and stiffness agree everywhere (a cloth of nx x ny
 // particles is, for both, nx s_u x ny s_v of fabric: half a spacing more on each side than its
 // outline, an error of first order in the spacing).
+// Buckling: a structural spring along u stands for a strip s_v wide and s_u long of rigidity B_u,
+// so b = B_u s_v / s_u^2 (and b = B_v s_u / s_v^2 along v).
 namespace {
 void apply_fabric(ClothModel& m, const ClothSpec& spec) {
   const Fabric& f = *spec.fabric;
@@ -168,6 +171,10 @@ void apply_fabric(ClothModel& m, const ClothSpec& spec) {
         family.stiffness = along_u ? (f.stretch_u - f.shear * u_share) * sv / su : (f.stretch_v - f.shear * v_share) * su / sv;
         family.damping = along_u ? (f.stretch_damping - f.shear_damping * u_share) * sv / su
                                  : (f.stretch_damping - f.shear_damping * v_share) * su / sv;
+        if (f.buckling) {
+          family.buckling_load = along_u ? f.bending_u * sv / (su * su) : f.bending_v * su / (sv * sv);
+          family.buckling_onset = detail::buckling_onset(family.stiffness, family.rest_length, family.buckling_load);
+        }
         break;
       case SpringType::shear:
         if (spec.overrides.shear) break;

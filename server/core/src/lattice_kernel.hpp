@@ -18,6 +18,7 @@
 #include <memory>
 #include <vector>
 
+#include "buckling.hpp"
 #include "drape/core/cloth.hpp"
 #include "drape/core/types.hpp"
 
@@ -102,9 +103,11 @@ class KernelScratch {
 };
 
 // Springs of one family starting in row j, i in [lo, hi): force on the first particle,
-//   f = s d,  d = x_q - x_p,  L = |d|,  s = (k (L - L0) + c (v_q - v_p) . d / L) / L.
-// Undamped springs (kDamped false, c = 0) read no velocities.
-template <bool kDamped>
+//   f = s d,  d = x_q - x_p,  L = |d|,  s = (k (L - L0) + c (v_q - v_p) . d / L) / L,
+// where a buckling spring (kBuckling) compressed past its onset, y = 1 - L / L0 > y*, has
+// -(b phi(min(y, 1/2)) + k L0 max(0, y - 1/2)) in place of k (L - L0) (buckling.hpp). Undamped springs (kDamped false, c = 0) read
+// no velocities.
+template <bool kDamped, bool kBuckling>
 void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
                        double* __restrict fx, double* __restrict fy, double* __restrict fz) {
   const double* __restrict xpx = x.row(0, j);
@@ -122,6 +125,9 @@ void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
   const double k = fam.stiffness;
   const double c = fam.damping;
   const double rest = fam.rest_length;
+  const double inv_rest = 1.0 / rest;
+  const double load = fam.buckling_load;
+  const double onset = fam.buckling_onset;
   for (int i = lo; i < hi; ++i) {
     const double dx = xqx[i] - xpx[i];
     const double dy = xqy[i] - xpy[i];
@@ -130,6 +136,12 @@ void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
     // A zero-length spring has no direction: it exerts no force (never happens in a healthy cloth).
     const double inv_length = length > 0.0 ? 1.0 / length : 0.0;
     double tension = k * (length - rest);  // N
+    if constexpr (kBuckling) {
+      const double compression = 1.0 - length * inv_rest;
+      const double beyond = std::max(0.0, compression - kBuckledEnd);
+      const double buckled = -(load * buckled_force_factor(compression - beyond) + k * rest * beyond);
+      tension = compression > onset ? buckled : tension;
+    }
     if constexpr (kDamped) {
       const double closing = (vqx[i] - vpx[i]) * dx + (vqy[i] - vpy[i]) * dy + (vqz[i] - vpz[i]) * dz;
       tension += c * closing * inv_length;
@@ -240,10 +252,13 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
     if (j + fam.dj >= m.ny || j + fam.dj < first_needed || !runs_family(m, fam)) continue;
     const int lo = family_lo(fam), hi = family_hi(fam, m.nx);
     double* const out[3] = {s.spring(slot, f, 0), s.spring(slot, f, 1), s.spring(slot, f, 2)};
-    if (fam.damping > 0.0 || !m.skip_inactive_terms) {
-      spring_row<true>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
+    const bool damped = fam.damping > 0.0 || !m.skip_inactive_terms;
+    if (fam.buckling_load > 0.0) {
+      damped ? spring_row<true, true>(fam, x, v, j, lo, hi, out[0], out[1], out[2])
+             : spring_row<false, true>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
     } else {
-      spring_row<false>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
+      damped ? spring_row<true, false>(fam, x, v, j, lo, hi, out[0], out[1], out[2])
+             : spring_row<false, false>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
     }
   }
   if (runs_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) {

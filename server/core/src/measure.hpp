@@ -7,6 +7,7 @@
 
 #include "drape/core/cloth.hpp"
 #include "drape/core/obstacle.hpp"
+#include "buckling.hpp"
 #include "drape/core/simulation.hpp"
 #include "stepper.hpp"
 
@@ -26,14 +27,30 @@ void for_each_spring(const ClothModel& m, F&& f) {
 
 inline double spring_length(const Field3& x, int p, int q) { return (x.row(q) - x.row(p)).matrix().norm(); }
 
-// E = sum 1/2 m |v|^2 + sum_springs 1/2 k (L - L0)^2 + sum_triples 1/2 K |D|^2 - sum m g . x
+// The energy stored in one spring at length L: 1/2 k (L - L0)^2, or, buckled past its onset
+// (y = 1 - L / L0 > y*), the linear part up to y*, the buckled curve's work from y* to
+// y_c = min(y, 1/2) and Hooke's law's beyond 1/2 (buckling.hpp):
+//   1/2 k (L0 y*)^2 + b L0 (Phi(y_c) - Phi(y*)) + b phi(1/2) L0 z + 1/2 k (L0 z)^2,  z = y - y_c.
+inline double spring_energy(const SpringFamily& fam, double length) {
+  const double compression = 1.0 - length / fam.rest_length;
+  if (fam.buckling_load > 0.0 && compression > fam.buckling_onset) {
+    const double onset_stretch = fam.rest_length * fam.buckling_onset;
+    const double curve_end = std::min(compression, kBuckledEnd);
+    const double beyond = fam.rest_length * (compression - curve_end);  // m
+    return 0.5 * fam.stiffness * onset_stretch * onset_stretch +
+           fam.buckling_load * fam.rest_length *
+               (buckled_energy_factor(curve_end) - buckled_energy_factor(fam.buckling_onset)) +
+           fam.buckling_load * buckled_force_factor(kBuckledEnd) * beyond + 0.5 * fam.stiffness * beyond * beyond;
+  }
+  const double stretch = length - fam.rest_length;
+  return 0.5 * fam.stiffness * stretch * stretch;
+}
+
+// E = sum 1/2 m |v|^2 + sum_springs spring_energy + sum_triples 1/2 K |D|^2 - sum m g . x
 inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
   Energy e;
   e.kinetic = 0.5 * m.mass * v.square().sum();
-  for_each_spring(m, [&](const SpringFamily& fam, int p, int q) {
-    const double stretch = spring_length(x, p, q) - fam.rest_length;
-    e.elastic += 0.5 * fam.stiffness * stretch * stretch;
-  });
+  for_each_spring(m, [&](const SpringFamily& fam, int p, int q) { e.elastic += spring_energy(fam, spring_length(x, p, q)); });
   for (const BendingFamily& fam : m.bending) {
     if (!(fam.stiffness > 0.0)) continue;
     for (int j = 0; j + 2 * fam.dj < m.ny; ++j) {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "buckling.hpp"
 #include "drape/core/accelerations.hpp"
 #include "lattice_kernel.hpp"
 
@@ -178,90 +179,108 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
   StabilityEstimate out;
   double best_lambda = -1.0;
   double h_limit = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < kThetaSamples; ++a) {
-    for (int b = 0; b < kThetaSamples; ++b) {
-      const double tx = kPi * a / (kThetaSamples - 1);
-      const double ty = kPi * b / (kThetaSamples - 1);
-      // Every spring lies in the cloth's plane, so K(theta) splits into an in-plane 2x2 block
-      // [[kxx, kxy], [kxy, kyy]] and the out-of-plane stiffness kzz (tension only); C(theta)
-      // has only the in-plane block.
-      double kxx = 0.0, kxy = 0.0, kyy = 0.0, kzz = 0.0;
-      double cxx = 0.0, cxy = 0.0, cyy = 0.0;
-      for (const SpringFamily& f : model.springs) {
-        if (f.dj >= model.ny || std::abs(f.di) >= model.nx) continue;  // the family has no spring
-        const double nx = f.di * model.cell_u / f.rest_length;
-        const double ny = f.dj * model.cell_v / f.rest_length;
-        const double phase = 2.0 * (1.0 - std::cos(tx * f.di + ty * f.dj));
-        const double k = f.stiffness * phase * alignment.stiffness;
-        const double c = f.damping * phase * alignment.damping;
-        // k (n n^T + tension (I - n n^T)) = k ((1 - tension) n n^T + tension I)
-        kxx += k * ((1.0 - tension) * nx * nx + tension);
-        kxy += k * (1.0 - tension) * nx * ny;
-        kyy += k * ((1.0 - tension) * ny * ny + tension);
-        kzz += k * tension;
-        cxx += c * nx * nx;
-        cxy += c * nx * ny;
-        cyy += c * ny * ny;
-      }
-      // Bending (BendingFamily) is isotropic in space: the second difference D has the symbol
-      // -2 (1 - cos(theta . d)), so it adds K (2 (1 - cos(theta . d)))^2 I to K(theta), and
-      // c times the same to C(theta), out of the plane too. The shape does not align it.
-      double bending_c = 0.0;
-      for (const BendingFamily& bend : model.bending) {
-        if (!(bend.stiffness > 0.0) || 2 * bend.di >= model.nx || 2 * bend.dj >= model.ny) continue;
-        const double phase = 2.0 * (1.0 - std::cos(tx * bend.di + ty * bend.dj));
-        kxx += bend.stiffness * phase * phase;
-        kyy += bend.stiffness * phase * phase;
-        kzz += bend.stiffness * phase * phase;
-        bending_c += bend.damping * phase * phase;
-      }
-      cxx += bending_c;
-      cyy += bending_c;
-      // In-plane eigenpairs: lambda = mean +- radius, eigenvector (kxy, lambda - kxx) or, when
-      // kxy = 0, the coordinate axes.
-      const double mean = 0.5 * (kxx + kyy);
-      const double radius = std::hypot(0.5 * (kxx - kyy), kxy);
-      Mode modes[3];
-      int count = 0;
-      for (double lambda : {mean + radius, mean - radius}) {
-        // Of the two expressions of the eigenvector, (kxy, lambda - kxx) and
-        // (lambda - kyy, kxy), the longer one is the accurate one.
-        double ex = kxy, ey = lambda - kxx;
-        const double fx = lambda - kyy, fy = kxy;
-        if (fx * fx + fy * fy > ex * ex + ey * ey) {
-          ex = fx;
-          ey = fy;
+  // A buckled spring is far softer along its length than k, and less stiffness does not always
+  // allow a longer step: it turns a damped mode's fast root towards -gamma (overdamped, the step
+  // is then bounded by gamma alone). So a cloth whose springs can buckle is also analysed with
+  // those springs' stiffness (and tension) taken out, their damping kept, and the smaller limit
+  // holds.
+  const bool can_buckle = std::any_of(model.springs.begin(), model.springs.end(),
+                                      [](const SpringFamily& f) { return f.buckling_onset < 1.0; });
+  for (int pass = 0; pass < (can_buckle ? 2 : 1); ++pass) {
+    const bool buckled = pass == 1;
+    for (int a = 0; a < kThetaSamples; ++a) {
+      for (int b = 0; b < kThetaSamples; ++b) {
+        const double tx = kPi * a / (kThetaSamples - 1);
+        const double ty = kPi * b / (kThetaSamples - 1);
+        // Every spring lies in the cloth's plane, so K(theta) splits into an in-plane 2x2 block
+        // [[kxx, kxy], [kxy, kyy]] and the out-of-plane stiffness kzz (tension only); C(theta)
+        // has only the in-plane block.
+        double kxx = 0.0, kxy = 0.0, kyy = 0.0, kzz = 0.0;
+        double cxx = 0.0, cxy = 0.0, cyy = 0.0;
+        for (const SpringFamily& f : model.springs) {
+          if (f.dj >= model.ny || std::abs(f.di) >= model.nx) continue;  // the family has no spring
+          const double nx = f.di * model.cell_u / f.rest_length;
+          const double ny = f.dj * model.cell_v / f.rest_length;
+          const double phase = 2.0 * (1.0 - std::cos(tx * f.di + ty * f.dj));
+          // A spring that buckles (onset y* < 1) is at most kMostBuckledSlope b / L0 stiff along its
+          // length on the buckled curve (k beyond it), and pushes less than the linear spring
+          // across it: the larger of that and k bounds both.
+          const bool buckles = f.buckling_onset < 1.0;
+          const double along = !buckles ? f.stiffness
+                               : buckled
+                                   ? 0.0
+                                   : std::max(f.stiffness, detail::kMostBuckledSlope * f.buckling_load / f.rest_length);
+          const double k = along * phase * alignment.stiffness;
+          const double c = f.damping * phase * alignment.damping;
+          // k (n n^T + tension (I - n n^T)) = k ((1 - tension) n n^T + tension I)
+          kxx += k * ((1.0 - tension) * nx * nx + tension);
+          kxy += k * (1.0 - tension) * nx * ny;
+          kyy += k * ((1.0 - tension) * ny * ny + tension);
+          kzz += k * tension;
+          cxx += c * nx * nx;
+          cxy += c * nx * ny;
+          cyy += c * ny * ny;
         }
-        if (ex * ex + ey * ey == 0.0) {  // isotropic block: any direction, take the axes
-          ex = 1.0;
-          ey = 0.0;
+        // Bending (BendingFamily) is isotropic in space: the second difference D has the symbol
+        // -2 (1 - cos(theta . d)), so it adds K (2 (1 - cos(theta . d)))^2 I to K(theta), and
+        // c times the same to C(theta), out of the plane too. The shape does not align it.
+        double bending_c = 0.0;
+        for (const BendingFamily& bend : model.bending) {
+          if (!(bend.stiffness > 0.0) || 2 * bend.di >= model.nx || 2 * bend.dj >= model.ny) continue;
+          const double phase = 2.0 * (1.0 - std::cos(tx * bend.di + ty * bend.dj));
+          kxx += bend.stiffness * phase * phase;
+          kyy += bend.stiffness * phase * phase;
+          kzz += bend.stiffness * phase * phase;
+          bending_c += bend.damping * phase * phase;
         }
-        const double norm2 = ex * ex + ey * ey;
-        const double damping = (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
-        modes[count++] = {std::max(0.0, lambda), damping / model.mass + uniform_gamma};
-      }
-      modes[count++] = {kzz, uniform_gamma + normal_gamma + bending_c / model.mass};
-      for (const Mode& mode : modes) {
-        const double omega = std::sqrt(mode.lambda / model.mass);
-        if (mode.lambda > best_lambda) {
-          best_lambda = mode.lambda;
-          out.omega_max = omega;
-          out.gamma_max = mode.gamma;
+        cxx += bending_c;
+        cyy += bending_c;
+        // In-plane eigenpairs: lambda = mean +- radius, eigenvector (kxy, lambda - kxx) or, when
+        // kxy = 0, the coordinate axes.
+        const double mean = 0.5 * (kxx + kyy);
+        const double radius = std::hypot(0.5 * (kxx - kyy), kxy);
+        Mode modes[3];
+        int count = 0;
+        for (double lambda : {mean + radius, mean - radius}) {
+          // Of the two expressions of the eigenvector, (kxy, lambda - kxx) and
+          // (lambda - kyy, kxy), the longer one is the accurate one.
+          double ex = kxy, ey = lambda - kxx;
+          const double fx = lambda - kyy, fy = kxy;
+          if (fx * fx + fy * fy > ex * ex + ey * ey) {
+            ex = fx;
+            ey = fy;
+          }
+          if (ex * ex + ey * ey == 0.0) {  // isotropic block: any direction, take the axes
+            ex = 1.0;
+            ey = 0.0;
+          }
+          const double norm2 = ex * ex + ey * ey;
+          const double damping = (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
+          modes[count++] = {std::max(0.0, lambda), damping / model.mass + uniform_gamma};
         }
-        if (method == Method::explicit_euler) {
-          h_limit = std::min(h_limit, explicit_euler_limit(omega, mode.gamma));
-          continue;
+        modes[count++] = {kzz, uniform_gamma + normal_gamma + bending_c / model.mass};
+        for (const Mode& mode : modes) {
+          const double omega = std::sqrt(mode.lambda / model.mass);
+          if (mode.lambda > best_lambda) {
+            best_lambda = mode.lambda;
+            out.omega_max = omega;
+            out.gamma_max = mode.gamma;
+          }
+          if (method == Method::explicit_euler) {
+            h_limit = std::min(h_limit, explicit_euler_limit(omega, mode.gamma));
+            continue;
+          }
+          if (std::isfinite(h_limit) && amplification(method, omega, mode.gamma, h_limit) <= kStableRadius) continue;
+          // Bisect for the largest stable h of this mode, below the current limit.
+          double lo = 0.0;
+          double hi = std::isfinite(h_limit) ? h_limit : 16.0 / std::max({omega, mode.gamma, 1e-9});
+          while (amplification(method, omega, mode.gamma, hi) <= kStableRadius && hi < 1e6) hi *= 2.0;
+          for (int it = 0; it < 100 && hi - lo > 1e-15 * hi; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (amplification(method, omega, mode.gamma, mid) <= kStableRadius ? lo : hi) = mid;
+          }
+          h_limit = std::min(h_limit, lo);
         }
-        if (std::isfinite(h_limit) && amplification(method, omega, mode.gamma, h_limit) <= kStableRadius) continue;
-        // Bisect for the largest stable h of this mode, below the current limit.
-        double lo = 0.0;
-        double hi = std::isfinite(h_limit) ? h_limit : 16.0 / std::max({omega, mode.gamma, 1e-9});
-        while (amplification(method, omega, mode.gamma, hi) <= kStableRadius && hi < 1e6) hi *= 2.0;
-        for (int it = 0; it < 100 && hi - lo > 1e-15 * hi; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          (amplification(method, omega, mode.gamma, mid) <= kStableRadius ? lo : hi) = mid;
-        }
-        h_limit = std::min(h_limit, lo);
       }
     }
   }

@@ -99,6 +99,11 @@ struct SpringFamily {
   double rest_length = 0.0;  // L0, m
   double stiffness = 0.0;    // k, N/m
   double damping = 0.0;      // c, N*s/m
+  // Buckling (a fabric's structural springs, Fabric::buckling; buckling.hpp): once compressed
+  // past y* = 1 - L / L0 = buckling_onset, the spring pushes with b phi(y) instead of k (L0 - L),
+  // b = B w / L0^2 for the strip of width w and bending rigidity B that it stands for.
+  double buckling_load = 0.0;   // b, N (0: linear in compression too)
+  double buckling_onset = 1.0;  // y*, where k L0 y* = b phi(y*) (1: it never buckles)
 };
 constexpr int kSpringFamilies = 6;
 

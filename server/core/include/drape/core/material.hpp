@@ -50,6 +50,10 @@ struct Fabric {
   double stretch_damping = 0.01;  // eta of C_uu and C_vv, N*s/m
   double shear_damping = 0.0;     // eta of G, N*s/m
   double bending_damping = 0.0;   // beta of B_u and B_v, N*m*s
+  // Compressed structural springs buckle: past a cell's buckling load they give way along the
+  // circular-arc curve of a strip of this bending rigidity (SpringFamily::buckling_load) instead
+  // of resisting as hard as in tension. Every preset buckles.
+  bool buckling = true;
 };
 
 // The named fabrics, in a fixed order: the seed's four characters in physical units (canvas,
