@@ -15,7 +15,9 @@
 // BM_StepFabric/rk4/<n>/threads:<t> is BM_Step on the same cloth given as the default fabric
 // (lattice bending, no flex springs, buckling structural springs): the cost of a fabric's step
 // against the seed's springs. BM_StepFabricLinear is the same fabric without buckling: the two
-// differ by buckling's cost.
+// differ by buckling's cost where little is compressed (a row of springs none of which is past
+// its onset skips the buckling law). BM_StepFabricCompressed starts the buckling fabric
+// compressed by 10 % along u, every u spring past its onset: the most buckling costs.
 //
 // BM_StableStepEstimate/<method>/128 times drape::estimate_stability for the 128 x 128 hanging
 // cloth, which the core runs on every parameter change.
@@ -46,7 +48,7 @@ int restore_interval(drape::Method method) { return method == drape::Method::exp
 
 // The cloth's make-up: the seed's per-spring material, or the default fabric with or without
 // buckling.
-enum class MakeUp { springs, fabric, linear_fabric };
+enum class MakeUp { springs, fabric, linear_fabric, compressed_fabric };
 
 void bm_step(benchmark::State& state, drape::Method method, int n, int threads, MakeUp make_up) {
   std::optional<drape::ThreadPool> pool;  // declared before the simulation, which uses it
@@ -54,9 +56,16 @@ void bm_step(benchmark::State& state, drape::Method method, int n, int threads, 
   drape::ClothSpec spec = drape::scenes::hanging_cloth(n);
   if (make_up != MakeUp::springs) {
     spec.fabric = drape::Fabric{};
-    spec.fabric->buckling = make_up == MakeUp::fabric;
+    spec.fabric->buckling = make_up != MakeUp::linear_fabric;
   }
   const drape::ClothId id = sim.add_cloth(spec);
+  if (make_up == MakeUp::compressed_fabric) {
+    drape::Field3 x = sim.positions(id);
+    x.col(0) *= 0.9;  // the cloth is centred on x = 0
+    sim.unpin_all(id);
+    sim.set_state(id, x, sim.velocities(id));
+    sim.pin_at_rest(id, drape::pin_preset_particles(spec.pins, n, n));  // the corners where they are now
+  }
   sim.set_sleep(drape::SleepSettings{false});
   if (threads > 1) {
     pool.emplace(threads);
@@ -133,7 +142,8 @@ void register_benchmarks() {
     }
   }
   for (const auto& [prefix, make_up] : {std::pair{"BM_StepFabric", MakeUp::fabric},
-                                        std::pair{"BM_StepFabricLinear", MakeUp::linear_fabric}}) {
+                                        std::pair{"BM_StepFabricLinear", MakeUp::linear_fabric},
+                                        std::pair{"BM_StepFabricCompressed", MakeUp::compressed_fabric}}) {
     for (const int n : {64, 128, 256}) {
       for (const int threads : {1, 2}) {
         const std::string name = std::string(prefix) + "/rk4/" + std::to_string(n) + "/threads:" + std::to_string(threads);

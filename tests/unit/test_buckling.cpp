@@ -60,6 +60,8 @@ TEST(Buckling, OnsetIsWhereHookesLawMeetsTheCurve) {
     const double onset = buckling_onset(k, rest, b);
     ASSERT_LT(onset, 1.0) << ratio;
     EXPECT_NEAR(k * rest * onset, b * buckled_force_factor(onset), 1e-12 * b * buckled_force_factor(onset)) << ratio;
+    // A spring that buckles is stiffer in Hooke's law than anywhere on the curve.
+    EXPECT_GT(k * rest, detail::kMostBuckledSlope * b) << ratio;
     for (double y = 0.0; y < onset; y += onset / 64.0) EXPECT_LT(k * rest * y, b * buckled_force_factor(y)) << ratio;
   }
   EXPECT_EQ(buckling_onset(2.0, 0.01, 2.0 * 0.01 / 34.5), 1.0);
@@ -99,6 +101,23 @@ void expect_forces_are_the_energys_gradient(double u_scale, double v_scale) {
   ASSERT_GT(straight, 0);
   ASSERT_EQ(past_end > 0, u_scale < 0.5) << u_scale;
   test::expect_forces_are_the_energys_gradient(m, x, 1e-7);
+}
+
+// The energy is continuous where the law changes: at the onset and at the curve's end.
+TEST(Buckling, EnergyIsContinuousWhereTheLawChanges) {
+  const ClothModel m = make_cloth_model(strip(9, 9, 0.5, 0.5, "cotton", true));
+  const SpringFamily& u = m.springs[0];
+  ASSERT_TRUE(u.buckles());
+  for (double y : {u.buckling_onset, detail::kBuckledEnd}) {
+    const double delta = 1e-6 * y;
+    const double below = detail::spring_energy(u, u.rest_length * (1.0 - (y - delta)));
+    const double above = detail::spring_energy(u, u.rest_length * (1.0 - (y + delta)));
+    const double force = y == u.buckling_onset ? u.stiffness * u.rest_length * y
+                                               : u.buckling_load * buckled_force_factor(y);  // N, there
+    // Across 2 delta L0 the energy grows by the force times that, to first order (a jump, of the
+    // order of the energy itself, would be a million times more).
+    EXPECT_NEAR(above - below, force * 2.0 * delta * u.rest_length, 1e-2 * force * 2.0 * delta * u.rest_length) << y;
+  }
 }
 
 TEST(Buckling, BuckledForcesAreTheEnergysGradient) {
@@ -181,8 +200,7 @@ PushedStrip push_strip(const char* preset, double cell, bool buckling) {
 }
 
 // Limp silk at a 1.5 cm lattice and cotton at 3 cm: the buckling strip comes out of its plane (by
-// more than a quarter of its width; less far than the linear one, as its cells also shorten)
-// under a tenth and a fifth of the linear one's load. (Where a cell's buckling load
+// more than a quarter of its width) under a tenth and a fifth of the linear one's load. (Where a cell's buckling load
 // exceeds what the push reaches, as for cotton at 5 mm cells, the two are alike: the lattice
 // then resolves the buckling itself.)
 TEST(Buckling, PushedStripBucklesUnderAFractionOfTheLinearLoad) {

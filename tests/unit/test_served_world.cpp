@@ -115,13 +115,6 @@ TEST(ServedWorld, FabricsMapOntoTheLatticeAndBadOnesChangeNothing) {
   EXPECT_DOUBLE_EQ(sim.spec(0).fabric->stretch_damping, 1e-3 * 600.0);  // the smaller stretch, v's
   EXPECT_EQ(sim.spec(0).fabric->shear_damping, 0.5);
   EXPECT_DOUBLE_EQ(sim.spec(0).fabric->bending_damping, 1e-3 * 2e-5);
-  // Buckling off: the structural springs are linear in compression, and the lattice says so.
-  ASSERT_FALSE(world->apply(command({{"type", "set_params"}, {"fabric", {{"buckling", false}}}})).error);
-  EXPECT_EQ(sim.model(0).springs[0].buckling_load, 0.0);
-  EXPECT_EQ(sim.spec(0).fabric->bending_u, 8e-5);
-  cloth = world->state_json(world->frame())["cloths"][0];
-  EXPECT_EQ(cloth["fabric"]["buckling"], false);
-  EXPECT_FALSE(cloth["lattice"]["structural_u"].contains("buckling_load"));
   // Refused, by field, and nothing changes.
   const ClothModel before = sim.model(0);
   for (const auto& [bad, field] : {std::pair{json{{"density", -1.0}}, "density"}, std::pair{json{{"shear", 0.0}}, "shear"},
@@ -138,6 +131,17 @@ TEST(ServedWorld, FabricsMapOntoTheLatticeAndBadOnesChangeNothing) {
   EXPECT_EQ(sim.model(0).springs[0].stiffness, before.springs[0].stiffness);
   EXPECT_EQ(sim.model(0).mass, before.mass);
   EXPECT_EQ(sim.spec(0).fabric->shear, 15.0);
+  // A preset keeps its name while buckling is set to what it has (on), and loses it when turned off.
+  ASSERT_FALSE(world->apply(command({{"type", "set_params"}, {"fabric", {{"preset", "knit"}, {"buckling", true}}}})).error);
+  EXPECT_EQ(world->state_json(world->frame())["cloths"][0]["fabric"]["preset"], "knit");
+  // Buckling off: the structural springs are linear in compression, and the lattice says so.
+  ASSERT_FALSE(world->apply(command({{"type", "set_params"}, {"fabric", {{"buckling", false}}}})).error);
+  EXPECT_EQ(sim.model(0).springs[0].buckling_load, 0.0);
+  EXPECT_EQ(sim.spec(0).fabric->bending_u, fabric_preset("knit")->bending_u);
+  cloth = world->state_json(world->frame())["cloths"][0];
+  EXPECT_EQ(cloth["fabric"]["buckling"], false);
+  EXPECT_FALSE(cloth["fabric"].contains("preset"));
+  EXPECT_FALSE(cloth["lattice"]["structural_u"].contains("buckling_load"));
   // A preset is the seed's per-spring model again, with the particle mass of the description.
   ASSERT_FALSE(world->apply(command({{"type", "set_material"}, {"preset", "silk"}})).error);
   EXPECT_FALSE(sim.spec(0).fabric.has_value());

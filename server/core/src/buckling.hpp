@@ -19,8 +19,10 @@
 // beyond that the curve's end value plus Hooke's law again, b phi(1/2) + k L0 (y - 1/2): a cell
 // does not fold flat, because a spring that pushed with a bounded force down to zero length would
 // let its particles pass through each other and turn its direction at no cost, which no explicit
-// step survives. The force is continuous and conservative (detail::spring_energy), and past the
-// onset it is softer along the spring than the linear spring whenever k >= kMostBuckledSlope b / L0.
+// step survives. The force is continuous and conservative (detail::spring_energy). phi(y) / y
+// falls on (0, 1/2], so the line meets the curve there only if k L0 >= 2 phi(1/2) b = 35.06 b,
+// and such a spring is stiffer in Hooke's law than anywhere on the curve (phi' <= 16.64): past
+// its onset it is softer along its length than the linear spring, and pushes less.
 
 #include <algorithm>
 
@@ -48,22 +50,19 @@ constexpr double kBuckledEnd = 0.5;
 constexpr double kMostBuckledSlope = 16.639;
 
 // The compression y* in (0, kBuckledEnd] at which a spring of stiffness k (N/m) and rest length
-// L0 (m) meets the buckled curve of load scale b = B w / L0^2 (N): the first root of
-// k L0 y - b phi(y), which is negative at y = 0. Returns 1 (the spring never buckles) if the line
-// stays below the curve up to kBuckledEnd.
+// L0 (m) meets the buckled curve of load scale b = B w / L0^2 (N): the root of
+// k L0 y - b phi(y), which is negative at y = 0 and, where it has a root on the interval, rising
+// (k L0 >= 35.06 b > b phi'). Returns 1 (the spring never buckles) if the line is below the
+// curve at kBuckledEnd, and so everywhere before it.
 inline double buckling_onset(double stiffness, double rest_length, double load_scale) {
   const auto gap = [&](double y) { return stiffness * rest_length * y - load_scale * buckled_force_factor(y); };
-  constexpr int kScan = 128;  // phi is smooth and gently curved: a sign change shows on this grid
-  for (int s = 1; s <= kScan; ++s) {
-    double lo = kBuckledEnd * (s - 1) / kScan, hi = kBuckledEnd * s / kScan;
-    if (gap(hi) < 0.0) continue;
-    for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (gap(mid) < 0.0 ? lo : hi) = mid;
-    }
-    return hi;
+  if (gap(kBuckledEnd) < 0.0) return 1.0;
+  double lo = 0.0, hi = kBuckledEnd;
+  for (int it = 0; it < 64; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (gap(mid) < 0.0 ? lo : hi) = mid;
   }
-  return 1.0;
+  return hi;
 }
 
 }  // namespace drape::detail

@@ -102,14 +102,19 @@ class KernelScratch {
   AlignedBuffer m_storage;
 };
 
+// The force law of a pass over a row of springs: Hooke's law; Hooke's law, noting whether some
+// spring is past its buckling onset; or the buckling law.
+enum class SpringLaw { hooke, hooke_noting_onset, buckling };
+
 // Springs of one family starting in row j, i in [lo, hi): force on the first particle,
 //   f = s d,  d = x_q - x_p,  L = |d|,  s = (k (L - L0) + c (v_q - v_p) . d / L) / L,
-// where a buckling spring (kBuckling) compressed past its onset, y = 1 - L / L0 > y*, has
-// -(b phi(min(y, 1/2)) + k L0 max(0, y - 1/2)) in place of k (L - L0) (buckling.hpp). Undamped springs (kDamped false, c = 0) read
-// no velocities.
-template <bool kDamped, bool kBuckling>
-void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
-                       double* __restrict fx, double* __restrict fy, double* __restrict fz) {
+// where, by the buckling law, a spring compressed past its onset, y = 1 - L / L0 > y*, has
+// -(b phi(min(y, 1/2)) + k L0 max(0, y - 1/2)) in place of k (L - L0) (buckling.hpp). Undamped
+// springs (kDamped false, c = 0) read no velocities. Returns whether some spring is past its
+// onset (hooke_noting_onset; false otherwise).
+template <bool kDamped, SpringLaw kLaw>
+bool spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
+                double* __restrict fx, double* __restrict fy, double* __restrict fz) {
   const double* __restrict xpx = x.row(0, j);
   const double* __restrict xpy = x.row(1, j);
   const double* __restrict xpz = x.row(2, j);
@@ -128,6 +133,7 @@ void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
   const double inv_rest = 1.0 / rest;
   const double load = fam.buckling_load;
   const double onset = fam.buckling_onset;
+  int past_onset = 0;
   for (int i = lo; i < hi; ++i) {
     const double dx = xqx[i] - xpx[i];
     const double dy = xqy[i] - xpy[i];
@@ -136,8 +142,9 @@ void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
     // A zero-length spring has no direction: it exerts no force (never happens in a healthy cloth).
     const double inv_length = length > 0.0 ? 1.0 / length : 0.0;
     double tension = k * (length - rest);  // N
-    if constexpr (kBuckling) {
-      const double compression = 1.0 - length * inv_rest;
+    const double compression = 1.0 - length * inv_rest;
+    if constexpr (kLaw == SpringLaw::hooke_noting_onset) past_onset |= static_cast<int>(compression > onset);
+    if constexpr (kLaw == SpringLaw::buckling) {
       const double beyond = std::max(0.0, compression - kBuckledEnd);
       const double buckled = -(load * buckled_force_factor(compression - beyond) + k * rest * beyond);
       tension = compression > onset ? buckled : tension;
@@ -150,6 +157,18 @@ void spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
     fx[i] = s * dx;
     fy[i] = s * dy;
     fz[i] = s * dz;
+  }
+  return past_onset != 0;
+}
+
+// A row of a family that can buckle: Hooke's law first, and only if some spring of the row is
+// past its onset the row again with the buckling law (which gives every other spring the same
+// force, bit for bit): most rows of a cloth are not compressed, and skip the curve's cost.
+template <bool kDamped>
+void buckling_spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
+                         double* fx, double* fy, double* fz) {
+  if (spring_row<kDamped, SpringLaw::hooke_noting_onset>(fam, x, v, j, lo, hi, fx, fy, fz)) {
+    spring_row<kDamped, SpringLaw::buckling>(fam, x, v, j, lo, hi, fx, fy, fz);
   }
 }
 
@@ -253,12 +272,12 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
     const int lo = family_lo(fam), hi = family_hi(fam, m.nx);
     double* const out[3] = {s.spring(slot, f, 0), s.spring(slot, f, 1), s.spring(slot, f, 2)};
     const bool damped = fam.damping > 0.0 || !m.skip_inactive_terms;
-    if (fam.buckling_load > 0.0) {
-      damped ? spring_row<true, true>(fam, x, v, j, lo, hi, out[0], out[1], out[2])
-             : spring_row<false, true>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
+    if (fam.buckles()) {
+      damped ? buckling_spring_row<true>(fam, x, v, j, lo, hi, out[0], out[1], out[2])
+             : buckling_spring_row<false>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
     } else {
-      damped ? spring_row<true, false>(fam, x, v, j, lo, hi, out[0], out[1], out[2])
-             : spring_row<false, false>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
+      damped ? spring_row<true, SpringLaw::hooke>(fam, x, v, j, lo, hi, out[0], out[1], out[2])
+             : spring_row<false, SpringLaw::hooke>(fam, x, v, j, lo, hi, out[0], out[1], out[2]);
     }
   }
   if (runs_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) {

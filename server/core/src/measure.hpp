@@ -33,7 +33,7 @@ inline double spring_length(const Field3& x, int p, int q) { return (x.row(q) - 
 //   1/2 k (L0 y*)^2 + b L0 (Phi(y_c) - Phi(y*)) + b phi(1/2) L0 z + 1/2 k (L0 z)^2,  z = y - y_c.
 inline double spring_energy(const SpringFamily& fam, double length) {
   const double compression = 1.0 - length / fam.rest_length;
-  if (fam.buckling_load > 0.0 && compression > fam.buckling_onset) {
+  if (fam.buckles() && compression > fam.buckling_onset) {
     const double onset_stretch = fam.rest_length * fam.buckling_onset;
     const double curve_end = std::min(compression, kBuckledEnd);
     const double beyond = fam.rest_length * (compression - curve_end);  // m

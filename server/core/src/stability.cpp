@@ -6,7 +6,6 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "buckling.hpp"
 #include "drape/core/accelerations.hpp"
 #include "lattice_kernel.hpp"
 
@@ -184,8 +183,8 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
   // is then bounded by gamma alone). So a cloth whose springs can buckle is also analysed with
   // those springs' stiffness (and tension) taken out, their damping kept, and the smaller limit
   // holds.
-  const bool can_buckle = std::any_of(model.springs.begin(), model.springs.end(),
-                                      [](const SpringFamily& f) { return f.buckling_onset < 1.0; });
+  const bool can_buckle =
+      std::any_of(model.springs.begin(), model.springs.end(), [](const SpringFamily& f) { return f.buckles(); });
   for (int pass = 0; pass < (can_buckle ? 2 : 1); ++pass) {
     const bool buckled = pass == 1;
     for (int a = 0; a < kThetaSamples; ++a) {
@@ -202,15 +201,10 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
           const double nx = f.di * model.cell_u / f.rest_length;
           const double ny = f.dj * model.cell_v / f.rest_length;
           const double phase = 2.0 * (1.0 - std::cos(tx * f.di + ty * f.dj));
-          // A spring that buckles (onset y* < 1) is at most kMostBuckledSlope b / L0 stiff along its
-          // length on the buckled curve (k beyond it), and pushes less than the linear spring
-          // across it: the larger of that and k bounds both.
-          const bool buckles = f.buckling_onset < 1.0;
-          const double along = !buckles ? f.stiffness
-                               : buckled
-                                   ? 0.0
-                                   : std::max(f.stiffness, detail::kMostBuckledSlope * f.buckling_load / f.rest_length);
-          const double k = along * phase * alignment.stiffness;
+          // A spring that buckles is never stiffer along its length than k (buckling.hpp) and
+          // pushes less than the linear spring across it, so the first pass takes k; the second
+          // takes its stiffness out.
+          const double k = (buckled && f.buckles() ? 0.0 : f.stiffness) * phase * alignment.stiffness;
           const double c = f.damping * phase * alignment.damping;
           // k (n n^T + tension (I - n n^T)) = k ((1 - tension) n n^T + tension I)
           kxx += k * ((1.0 - tension) * nx * nx + tension);
@@ -255,7 +249,12 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
             ey = 0.0;
           }
           const double norm2 = ex * ex + ey * ey;
-          const double damping = (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
+          // Without the buckling springs' stiffness a mode may be overdamped, and its step is then
+          // bounded by the damping along the most damped direction, which need not be the
+          // stiffness block's eigenvector: the second pass takes the damping block's largest
+          // eigenvalue for both in-plane modes.
+          const double damping = buckled ? 0.5 * (cxx + cyy) + std::hypot(0.5 * (cxx - cyy), cxy)
+                                         : (cxx * ex * ex + 2.0 * cxy * ex * ey + cyy * ey * ey) / norm2;
           modes[count++] = {std::max(0.0, lambda), damping / model.mass + uniform_gamma};
         }
         modes[count++] = {kzz, uniform_gamma + normal_gamma + bending_c / model.mass};

@@ -104,6 +104,7 @@ struct SpringFamily {
   // b = B w / L0^2 for the strip of width w and bending rigidity B that it stands for.
   double buckling_load = 0.0;   // b, N (0: linear in compression too)
   double buckling_onset = 1.0;  // y*, where k L0 y* = b phi(y*) (1: it never buckles)
+  bool buckles() const { return buckling_onset < 1.0; }
 };
 constexpr int kSpringFamilies = 6;
 
