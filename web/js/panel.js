@@ -60,7 +60,7 @@ export class Panel {
     member('bending_v', 'bending_v', 0.1, 1000, 'bending v (µN·m)', 1e-6);
     member('stretch_damping', 'stretch_damping', 0, 1, 'stretch damping (N·s/m)');
     // Buckling (README, "Buckling"): compressed cells give way instead of resisting as in tension.
-    this.bucklingController = fabric.add(p, 'buckling').name('buckling')
+    fabric.add(p, 'buckling').name('buckling')
       .onChange((buckling) => this.send('set_params', { ...this.clothField(), fabric: { buckling } }));
     // The seed's per-spring model: a material preset, or springs that override a fabric's.
     const expert = cloth.addFolder('Expert: per-spring values');

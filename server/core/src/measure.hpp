@@ -5,9 +5,9 @@
 #include <cmath>
 #include <limits>
 
+#include "buckling.hpp"
 #include "drape/core/cloth.hpp"
 #include "drape/core/obstacle.hpp"
-#include "buckling.hpp"
 #include "drape/core/simulation.hpp"
 #include "stepper.hpp"
 
