@@ -121,13 +121,15 @@ const ObjectDef& spring_def() {
 }
 
 const ObjectDef& wind_def() {
-  static const ObjectDef def{"wind",
-                             "Air moving at a uniform velocity. viscous: F = c (u - v) per particle; aerodynamic: "
-                             "F = c A ((u - v) . n) n per triangle, shared by its three particles.",
-                             {choice("model", "wind force model", wind_model_names(), "none"),
-                              vec3("velocity", "m/s", "air velocity u", 1e3, "[0, 0, 0]"),
-                              number("coefficient", "N*s/m or N*s/m^3",
-                                     "c: per particle (viscous) or per unit area (aerodynamic)", 0, 1e6, false, "0")}};
+  static const ObjectDef def{
+      "wind",
+      "Air moving at a uniform velocity. viscous: F = c (u - v) per particle (of a fabric: per inner "
+      "particle, and in proportion to mass on the others); aerodynamic: "
+      "F = c A ((u - v) . n) n per triangle, shared by its three particles.",
+      {choice("model", "wind force model", wind_model_names(), "none"),
+       vec3("velocity", "m/s", "air velocity u", 1e3, "[0, 0, 0]"),
+       number("coefficient", "N*s/m or N*s/m^3", "c: per particle (viscous) or per unit area (aerodynamic)", 0, 1e6,
+              false, "0")}};
   return def;
 }
 
@@ -168,9 +170,12 @@ std::vector<Field> parameter_fields() {
           object("structural", spring_def(), "springs (i,j)-(i+1,j) and (i,j)-(i,j+1)"),
           object("shear", spring_def(), "springs (i,j)-(i+1,j+1) and (i+1,j)-(i,j+1)"),
           object("flex", spring_def(), "springs (i,j)-(i+2,j) and (i,j)-(i,j+2)"),
-          positive("particle_mass", "kg", "mass of every particle", 1e2, "0.001"),
+          positive("particle_mass", "kg", "mass of every particle (of a fabric: of an inner one)", 1e2, "0.001"),
           vec3("gravity", "m/s^2", "gravitational acceleration g", 1e3, "[0, -9.8, 0]"),
-          number("damping", "N*s/m", "global damping: F = -c v on every particle", 0, 1e3, false, "0"),
+          number("damping", "N*s/m",
+                 "global damping: F = -c v on every particle (of a fabric: on an inner one, and in proportion to "
+                 "mass on the others)",
+                 0, 1e3, false, "0"),
           object("wind", wind_def(), "wind acting on this cloth"),
           positive("thickness", "m",
                    "contact keeps the cloth's surface this far from itself and other cloths (at most half the "

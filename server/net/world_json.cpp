@@ -186,8 +186,8 @@ void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
   if (fields.contains("particle_mass")) {
     spec.particle_mass = fields["particle_mass"].get<double>();
     spec.areal_density = 0.0;
-    // A fabric's mass is its density's: a particle's tile of s_u x s_v (make_cloth_model) sets it,
-    // unless the command's fabric gives its own density.
+    // A fabric's mass is its density's: the particle_mass is an inner particle's, a cell of
+    // s_u x s_v (make_cloth_model), unless the command's fabric gives its own density.
     if (spec.fabric && !(fields.contains("fabric") && fields["fabric"].contains("density"))) {
       ClothSpec uncut = spec;  // only the spacings are needed
       uncut.shape.reset();

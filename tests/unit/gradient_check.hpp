@@ -10,7 +10,7 @@
 
 namespace drape::test {
 
-// At the shape x, at rest: m a = -dE/dx for every particle and component, by central
+// At the shape x, at rest: m_p a = -dE/dx for every particle and component, by central
 // differences of step eps (m), to a relative tolerance of 1e-6.
 inline void expect_forces_are_the_energys_gradient(const ClothModel& m, const Field3& x, double eps) {
   const Field3 zero = Field3::Zero(x.rows(), 3);
@@ -22,7 +22,8 @@ inline void expect_forces_are_the_energys_gradient(const ClothModel& m, const Fi
       plus(p, c) += eps;
       minus(p, c) -= eps;
       const double gradient = (detail::energy(m, plus, zero).elastic - detail::energy(m, minus, zero).elastic) / (2.0 * eps);
-      ASSERT_NEAR(m.mass * a(p, c), -gradient, 1e-6 * (1.0 + std::abs(gradient))) << "particle " << p << " component " << c;
+      ASSERT_NEAR(m.particle_mass(p) * a(p, c), -gradient, 1e-6 * (1.0 + std::abs(gradient)))
+          << "particle " << p << " component " << c;
     }
   }
 }

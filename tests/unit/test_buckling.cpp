@@ -90,7 +90,7 @@ void expect_forces_are_the_energys_gradient(double u_scale, double v_scale) {
     for (int c = 0; c < 3; ++c) x(p, c) += jitter(rng);
   }
   int buckled[2] = {0, 0}, straight = 0, past_end = 0;
-  detail::for_each_spring(m, [&](const SpringFamily& fam, int p, int q) {
+  detail::for_each_spring(m, [&](const SpringFamily& fam, int p, int q, double) {
     if (fam.type != SpringType::structural) return;
     const double compression = 1.0 - detail::spring_length(x, p, q) / fam.rest_length;
     compression > fam.buckling_onset ? ++buckled[fam.dj] : ++straight;
@@ -152,7 +152,9 @@ void expect_compressed_edge_push(double e) {
         ASSERT_LT(u.buckling_onset, e) << n;
       }
       for (int j = 1; j + 1 < n; ++j) {
-        ASSERT_NEAR(m.mass * a(m.index(n - 1, j), 0), u_push + shear_push, 1e-9 * (u_push + shear_push)) << n;
+        ASSERT_NEAR(m.particle_mass(m.index(n - 1, j)) * a(m.index(n - 1, j), 0), u_push + shear_push,
+                    1e-9 * (u_push + shear_push))
+            << n;
       }
     }
   }
@@ -191,7 +193,7 @@ PushedStrip push_strip(const char* preset, double cell, bool buckling) {
     Field3 a;
     accelerations(sim.model(id), sim.positions(id), sim.velocities(id), a);
     double load = 0.0;
-    for (int j = 0; j < spec.ny; ++j) load += sim.model(id).mass * a(j * nx + nx - 1, 0);
+    for (int j = 0; j < spec.ny; ++j) load += sim.model(id).particle_mass(j * nx + nx - 1) * a(j * nx + nx - 1, 0);
     out.most_load = std::max(out.most_load, load);
   }
   EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;

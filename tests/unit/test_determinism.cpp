@@ -135,35 +135,61 @@ std::uint64_t run_fabric(Method method, Executor* executor) {
 }
 
 const test::Golden kFabricGolden[] = {
-    {Method::rk4, 0x153db59e26842b79ull},
-    {Method::velocity_verlet, 0xa59833684cee64a3ull},
-    {Method::symplectic_euler, 0x8e10cd55f72ea117ull},
-    {Method::dopri5, 0xde1089ecfb161e65ull},
+    {Method::rk4, 0x6f3ba90ab9784578ull},
+    {Method::velocity_verlet, 0xf07c9b8a83835dceull},
+    {Method::symplectic_euler, 0xfb0ef0ae5400fca0ull},
+    {Method::dopri5, 0xd9b5ed5a2d3a8017ull},
 };
 
 TEST(Determinism, FabricGoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_fabric, kFabricGolden); }
 
-// A fabric cut to a disc (its weighted kernel, and contact among its kept cells only) dropped
-// onto a sphere in a gust.
-std::uint64_t run_cut(Method method, Executor* executor) {
+// Silk cut to a disc (its weighted kernel, and contact among its kept cells only), as a fabric
+// (lumped) or in the seed's per-spring model (tiles), in a gust.
+ClothSpec silk_disc_in_a_gust(bool fabric) {
   ClothSpec spec = level(19, 0.25);
-  spec.fabric = fabric_preset("silk");
+  if (fabric) {
+    spec.fabric = fabric_preset("silk");
+  } else {
+    spec.material = *material_preset("silk");
+  }
   spec.forces.wind = {WindModel::aerodynamic, {1.0, 0.0, 0.5}, 0.5};
   ClothShape disc;
   disc.kind = ShapeKind::disc;
   disc.radius = 0.45;
   spec.shape = disc;
-  return drop_on_sphere(spec, method, executor);
+  return spec;
+}
+
+// The fabric disc dropped onto a sphere.
+std::uint64_t run_cut(Method method, Executor* executor) {
+  return drop_on_sphere(silk_disc_in_a_gust(true), method, executor);
 }
 
 const test::Golden kCutGolden[] = {
-    {Method::rk4, 0x60b0c0b3f9f611bcull},
-    {Method::velocity_verlet, 0x8a0075ddf28bb65full},
-    {Method::symplectic_euler, 0xfab77132830fb681ull},
-    {Method::dopri5, 0xe0d23e30544319a6ull},
+    {Method::rk4, 0xf1b02b06f15d3185ull},
+    {Method::velocity_verlet, 0x176ede603c289fa1ull},
+    {Method::symplectic_euler, 0x6bd6582eb6087d51ull},
+    {Method::dopri5, 0x61bc79b9fbc0c67full},
 };
 
 TEST(Determinism, CutClothGoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_cut, kCutGolden); }
+
+// The per-spring disc: its tiles keep the bits they had before fabrics had lumped masses (the
+// goldens below were computed by the build before them, and agree with this one's).
+std::uint64_t run_cut_per_spring(Method method, Executor* executor) {
+  return drop_on_sphere(silk_disc_in_a_gust(false), method, executor);
+}
+
+const test::Golden kCutPerSpringGolden[] = {
+    {Method::rk4, 0x674f739f70e88d3full},
+    {Method::velocity_verlet, 0x061e6a4f3df4b842ull},
+    {Method::symplectic_euler, 0x1ef1c5ac9b1647b3ull},
+    {Method::dopri5, 0xfc4ac7daa5e54544ull},
+};
+
+TEST(Determinism, CutPerSpringClothGoldenHashIsIndependentOfThreadsAndBands) {
+  expect_golden_everywhere(run_cut_per_spring, kCutPerSpringGolden);
+}
 
 TEST(Determinism, ChangingThreadsOrRestoringMidRunChangesNothing) {
   for (Method method : {Method::rk4, Method::velocity_verlet, Method::dopri5}) {

@@ -31,11 +31,12 @@ ClothSpec fabric_cloth(int nx, int ny, double width = 1.0, double height = 0.6) 
   return spec;
 }
 
-// Forces (N) at the shape x, at rest.
+// Forces (N) at the shape x, at rest: m_p a.
 Field3 forces_at(const ClothModel& m, const Field3& x) {
   Field3 a;
   accelerations(m, x, Field3::Zero(x.rows(), 3), a);
-  return m.mass * a;
+  for (int p = 0; p < m.particle_count(); ++p) a.row(p) *= m.particle_mass(p);
+  return a;
 }
 
 // A uniform strain of the membrane, e_uu = e (e_vv = 0): the free edge i = nx - 1 is pulled
@@ -87,8 +88,9 @@ TEST(Fabric, SimpleShearGivesTheShearStressAtEveryResolution) {
 // The cloth bent along u to a cylinder of curvature kappa, its u lines on circles with every
 // chord kept at the spacing s_u (the springs then stay at rest): the work that the forces do
 // against a change of kappa, -sum_p F_p . dx_p/dkappa, is the bending moment times the area,
-// B_u kappa W H, at every resolution and cell shape. In a square lattice the triples cover
-// (nx - 2) ny cells of s_u x s_v: 1 - 1/(n - 1)^2 of the area.
+// B_u kappa W H, at every resolution and cell shape. The triples cover (nx - 2) cells of s_u
+// along u (the lines along the edges v = 0 and v = H a strip of s_v / 2 each, the others one of
+// s_v): 1 - 1/(nx - 1) of the area.
 TEST(Fabric, ABentSheetsMomentIsItsBendingRigidity) {
   const double kappa = 2.0;  // 1/m
   for (const auto& [width, height] : {std::pair{1.0, 0.6}, std::pair{0.5, 1.0}}) {
@@ -111,7 +113,7 @@ TEST(Fabric, ABentSheetsMomentIsItsBendingRigidity) {
       const double dk = 1e-6 * kappa;
       const Field3 dx = (bent(kappa + dk) - bent(kappa - dk)) / (2.0 * dk);
       const double work = -(forces_at(m, bent(kappa)) * dx).sum();
-      const double covered = 1.0 - 1.0 / ((n - 1.0) * (n - 1.0));
+      const double covered = 1.0 - 1.0 / (n - 1.0);
       const double expected = spec.fabric->bending_u * kappa * width * height * covered;
       EXPECT_NEAR(work, expected, 1e-6 * expected) << width << " x " << height << " at " << n;
     }
@@ -136,25 +138,58 @@ TEST(Fabric, BendingForcesAreTheEnergysGradient) {
 }
 
 // The stable-step bound stays an upper bound of the finite cloth's highest frequency when
-// bending dominates it (a stiff, light fabric at a fine spacing), and is tight within 15 %.
+// bending dominates it (a stiff, light fabric at a fine spacing), and is tight within 15 %. The
+// bound is the infinite lattice's; a lumped boundary, as stiff for its mass as the inside, lifts
+// the finite cloth's top mode over it by less than 1e-4 (7e-6 at 9 x 9, 3e-5 at 5 x 5, shrinking
+// as 1 / n^2), far inside the auto step's safety factor.
 TEST(Fabric, StabilityBoundCoversBending) {
-  for (double bending : {1e-6, 1e-3, 1e-1}) {
-    ClothSpec spec = fabric_cloth(9, 9, 0.1, 0.1);
-    spec.fabric->bending_u = bending;
-    spec.fabric->bending_v = 0.5 * bending;
-    const double exact = highest_mode(spec).omega;
-    const StabilityEstimate estimate = estimate_stability(make_cloth_model(spec), Method::rk4);
-    EXPECT_GE(estimate.omega_max, exact) << bending;
-    EXPECT_LE(estimate.omega_max, 1.15 * exact) << bending;
+  for (bool cut : {false, true}) {
+    for (double bending : {1e-6, 1e-3, 1e-1}) {
+      ClothSpec spec = fabric_cloth(9, 9, 0.1, 0.1);
+      spec.fabric->bending_u = bending;
+      spec.fabric->bending_v = 0.5 * bending;
+      if (cut) {  // a disc: its rim's shares of 1/4 to 3/4
+        ClothShape disc;
+        disc.kind = ShapeKind::disc;
+        disc.radius = 0.048;
+        spec.shape = disc;
+        ASSERT_EQ(validate(spec), "");
+      }
+      const double exact = highest_mode(spec).omega;
+      const StabilityEstimate estimate = estimate_stability(make_cloth_model(spec), Method::rk4);
+      EXPECT_GE(estimate.omega_max, exact * (1.0 - 1e-4)) << bending << (cut ? " disc" : "");
+      EXPECT_LE(estimate.omega_max, 1.15 * exact) << bending << (cut ? " disc" : "");
+    }
   }
 }
 
-// The lattice's values: a particle's mass is its tile's, rho s_u s_v; no flex springs; and a
-// spring type marked as overridden keeps the per-spring material.
+// The lattice's values: an inner particle's mass is a cell's, rho s_u s_v, an edge particle's
+// half and a corner's a quarter, so that the cloth weighs rho W H; the springs along the edges
+// weigh half; no flex springs; and a spring type marked as overridden keeps the per-spring
+// material. The seed's per-spring cloth keeps a whole tile for every particle.
 TEST(Fabric, MapsMassAndKeepsOverriddenSprings) {
   ClothSpec spec = fabric_cloth(21, 11, 1.0, 0.5);
   ClothModel m = make_cloth_model(spec);
   EXPECT_DOUBLE_EQ(m.mass, 0.15 * (1.0 / 20) * (0.5 / 10));
+  EXPECT_TRUE(m.lumped);
+  EXPECT_EQ(m.particle_mass(m.index(5, 5)), m.mass);
+  EXPECT_EQ(m.particle_mass(m.index(5, 0)), 0.5 * m.mass);
+  EXPECT_EQ(m.particle_mass(m.index(20, 5)), 0.5 * m.mass);
+  EXPECT_EQ(m.particle_mass(m.index(20, 10)), 0.25 * m.mass);
+  EXPECT_NEAR(detail::total_mass(m), 0.15 * 1.0 * 0.5, 1e-15);
+  EXPECT_EQ(m.spring_weight(0, m.index(5, 0)), 0.5);  // along u on the edge v = 0
+  EXPECT_EQ(m.spring_weight(0, m.index(5, 1)), 1.0);
+  EXPECT_EQ(m.spring_weight(1, m.index(0, 5)), 0.5);    // along v on the edge u = 0
+  EXPECT_EQ(m.spring_weight(2, m.index(0, 0)), 1.0);    // shear: whole in its cell
+  EXPECT_EQ(m.bending_weight(0, m.index(3, 10)), 0.5);  // along u on the edge v = H
+  EXPECT_EQ(m.bending_weight(1, m.index(20, 3)), 0.5);  // along v on the edge u = W
+  EXPECT_EQ(m.bending_weight(1, m.index(19, 3)), 1.0);
+  ClothSpec seed = spec;
+  seed.fabric.reset();
+  const ClothModel tiles = make_cloth_model(seed);
+  EXPECT_FALSE(tiles.lumped);
+  EXPECT_EQ(tiles.weights, nullptr);
+  EXPECT_EQ(tiles.particle_mass(0), tiles.mass);
   for (const SpringFamily& family : m.springs) {
     if (family.type == SpringType::flex) {
       EXPECT_EQ(family.stiffness, 0.0);

@@ -81,7 +81,7 @@ TEST(ServedWorld, FabricsMapOntoTheLatticeAndBadOnesChangeNothing) {
                        {"bending_u", 4e-5}, {"bending_v", 2e-5}};
   ASSERT_FALSE(world->apply(command({{"type", "set_params"}, {"fabric", fabric}})).error);
   const Simulation& sim = world->simulation();
-  EXPECT_DOUBLE_EQ(sim.model(0).mass, 0.25 / (15.0 * 15.0));  // a tile of the 1 m square's 15 x 15 cells
+  EXPECT_DOUBLE_EQ(sim.model(0).mass, 0.25 / (15.0 * 15.0));  // an inner particle's: a cell of the 1 m square's 15 x 15
   json cloth = world->state_json(world->frame())["cloths"][0];
   EXPECT_EQ(cloth["fabric"]["stretch_v"], 600.0);
   // Buckling, on by default, reports each structural family's buckling load b = B w / L0^2 and onset.

@@ -7,6 +7,7 @@
 
 #include "drape/core/simulation.hpp"
 #include "intersections.hpp"
+#include "measure.hpp"
 #include "shape.hpp"
 #include "test_support.hpp"
 #include "thread_pool.hpp"
@@ -69,6 +70,21 @@ TEST(Shapes, ADiscKeepsTheCellsInsideItAndTheParticlesOfThoseCells) {
   // The kept cells cover the disc but for a rim of about a cell: |A - pi R^2| within the
   // perimeter times a cell's diagonal.
   EXPECT_NEAR(cells * s * s, kPi * radius * radius, 2 * kPi * radius * std::sqrt(2.0) * s);
+  // The fabric is the kept cells: each gives a quarter of its mass to each corner, and a
+  // structural spring weighs half per kept cell beside it.
+  EXPECT_NEAR(detail::total_mass(m), spec.fabric->density * cells * s * s, 1e-12);
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const auto kept = [&](int ci, int cj) {
+        return ci >= 0 && cj >= 0 && ci + 1 < n && cj + 1 < n && m.kept_cell(ci, cj);
+      };
+      const int around = kept(i, j) + kept(i - 1, j) + kept(i, j - 1) + kept(i - 1, j - 1);
+      ASSERT_EQ(m.particle_mass(m.index(i, j)), 0.25 * around * m.mass) << i << ", " << j;
+      if (i + 1 < n) {
+        ASSERT_EQ(m.spring_weight(0, m.index(i, j)), 0.5 * (kept(i, j) + kept(i, j - 1))) << i << ", " << j;
+      }
+    }
+  }
   EXPECT_EQ(m.present_count(), static_cast<int>(m.cut->vertices.size()));
   EXPECT_TRUE(std::is_sorted(m.cut->vertices.begin(), m.cut->vertices.end()));
   // Every spring the cut keeps joins two present particles; a shear spring is kept exactly
@@ -77,7 +93,7 @@ TEST(Shapes, ADiscKeepsTheCellsInsideItAndTheParticlesOfThoseCells) {
     const SpringFamily& fam = m.springs[f];
     for (int j = 0; j + fam.dj < n; ++j) {
       for (int i = std::max(0, -fam.di); i < n - std::max(0, fam.di); ++i) {
-        if (m.cut->spring[f][m.index(i, j)] == 0.0) continue;
+        if (m.spring_weight(f, m.index(i, j)) == 0.0) continue;
         EXPECT_TRUE(m.present(m.index(i, j)) && m.present(m.index(i + fam.di, j + fam.dj)))
             << f << ": " << i << ", " << j;
       }
@@ -159,14 +175,14 @@ TEST(Shapes, PresetsAndEdgesOfACutClothHoldItsOwnParticles) {
 // cells, and the whole 9 x 13 cloth of that block: hanging from their top corners in wind, the
 // kept particles move as the whole cloth's, bit for bit (the cut's weights make the missing
 // springs, triples and triangles exact zeros, which every sum adds as the whole cloth's
-// boundary does), and the others never move; with every method.
-class CutClothMethods : public ::testing::TestWithParam<Method> {};
-
-TEST_P(CutClothMethods, TheKeptPartMovesExactlyAsAWholeClothOfThatPart) {
+// boundary does, and weigh the kept part's boundary as the whole cloth's), and the others never
+// move; with every method, for a fabric (lumped) and for the seed's per-spring model (tiles).
+void expect_kept_part_moves_as_a_whole_cloth(Method method, bool fabric) {
+  SCOPED_TRACE(fabric ? "fabric" : "per-spring");
   const double s = 1.0 / 16.0;
   ClothSpec cut;
   cut.nx = cut.ny = 17;
-  cut.fabric = fabric_preset("silk");
+  if (fabric) cut.fabric = fabric_preset("silk");
   cut.shape = polygon({{4 * s, 2 * s}, {12 * s, 2 * s}, {12 * s, 14 * s}, {4 * s, 14 * s}});
   cut.pins = PinPreset::top_corners;
   cut.forces.wind = {WindModel::aerodynamic, Vec3(0.0, 0.0, 4.0), 1.0};
@@ -180,16 +196,16 @@ TEST_P(CutClothMethods, TheKeptPartMovesExactlyAsAWholeClothOfThatPart) {
   whole.origin = cut.origin + Vec3(4 * s, 2 * s, 0.0);
   ASSERT_EQ(validate(whole), "");
 
-  const auto run = [](const ClothSpec& spec, Executor* executor) {
+  const auto run = [method](const ClothSpec& spec, Executor* executor) {
     auto sim = std::make_unique<Simulation>();
     sim->set_sleep(SleepSettings{false});
     Stepping stepping;
-    stepping.method = GetParam();
+    stepping.method = method;
     sim->set_stepping(stepping);
     if (executor) sim->set_executor(executor, 1);
     sim->add_cloth(spec);
     // Explicit Euler needs about 100 times RK4's steps here: a few frames show the same.
-    test::run_frames(*sim, GetParam() == Method::explicit_euler ? 2 : 30, 1.0 / 60.0);
+    test::run_frames(*sim, method == Method::explicit_euler ? 2 : 30, 1.0 / 60.0);
     return sim;
   };
   const auto a = run(cut, nullptr);
@@ -212,7 +228,7 @@ TEST_P(CutClothMethods, TheKeptPartMovesExactlyAsAWholeClothOfThatPart) {
       moved = std::max(moved, (a->positions(0).row(p) - rest.row(p)).matrix().norm());
     }
   }
-  EXPECT_GT(moved, GetParam() == Method::explicit_euler ? 1e-3 : 0.05);  // it swung in the wind
+  EXPECT_GT(moved, method == Method::explicit_euler ? 1e-3 : 0.05);  // it swung in the wind
   // The measurements see only the kept part.
   EXPECT_EQ(a->max_strain(0), b->max_strain(0));
   EXPECT_TRUE(a->cloth_bounds(0).lo == b->cloth_bounds(0).lo && a->cloth_bounds(0).hi == b->cloth_bounds(0).hi);
@@ -226,10 +242,54 @@ TEST_P(CutClothMethods, TheKeptPartMovesExactlyAsAWholeClothOfThatPart) {
   EXPECT_EQ(test::state_hash(*threaded), test::state_hash(*a));
 }
 
+class CutClothMethods : public ::testing::TestWithParam<Method> {};
+
+TEST_P(CutClothMethods, TheKeptPartMovesExactlyAsAWholeClothOfThatPart) {
+  for (bool fabric : {true, false}) expect_kept_part_moves_as_a_whole_cloth(GetParam(), fabric);
+}
+
 INSTANTIATE_TEST_SUITE_P(Shapes, CutClothMethods, ::testing::ValuesIn(all_methods()),
                          [](const ::testing::TestParamInfo<Method>& method) {
                            return std::string(method_name(method.param));
                          });
+
+// A cloth turned from the seed's per-spring model into a fabric, or back, takes the masses and
+// weights of its new kind (lumped or tiles), whole or cut, and then moves bit for bit as a cloth
+// built that way.
+TEST(Shapes, SwitchingBetweenFabricAndPerSpringRebuildsMassesAndWeights) {
+  for (bool cut : {false, true}) {
+    SCOPED_TRACE(cut ? "disc" : "whole");
+    ClothSpec fabric = horizontal(13, 0.3, "cotton");
+    fabric.pins = PinPreset::top_corners;
+    if (cut) fabric.shape = disc(0.45);
+    ClothSpec springs = fabric;
+    springs.fabric.reset();
+    springs.material = *material_preset("canvas");
+    const auto built = [](const ClothSpec& spec) {
+      auto sim = std::make_unique<Simulation>();
+      sim->add_cloth(spec);
+      return sim;
+    };
+    const auto after_frames = [](Simulation& sim) {
+      test::run_frames(sim, 20, 1.0 / 60.0);
+      return test::state_hash(sim);
+    };
+    auto to_fabric = built(springs);
+    to_fabric->set_mechanics(0, fabric);
+    const ClothModel& lumped = to_fabric->model(0);
+    ASSERT_TRUE(lumped.lumped && lumped.weights);
+    EXPECT_EQ(lumped.particle_mass(lumped.index(6, 6)), lumped.mass);
+    EXPECT_LT(detail::total_mass(lumped), lumped.mass * lumped.present_count());
+    auto to_springs = built(fabric);
+    to_springs->set_material(0, springs.material);
+    const ClothModel& tiles = to_springs->model(0);
+    EXPECT_FALSE(tiles.lumped);
+    EXPECT_EQ(tiles.weights != nullptr, cut);
+    EXPECT_EQ(detail::total_mass(tiles), tiles.mass * tiles.present_count());
+    EXPECT_EQ(after_frames(*to_fabric), after_frames(*built(fabric)));
+    EXPECT_EQ(after_frames(*to_springs), after_frames(*built(springs)));
+  }
+}
 
 // A round cloth dropped flat onto a sphere drapes over it: no particle ever inside the sphere,
 // no two of its triangles intersecting, the particles outside the disc never moving.

@@ -167,10 +167,11 @@ void apply_material(ClothModel& model, const Material& material) {
 //   k_u = (C_uu - G s_u^2 / s_v^2) s_v / s_u,   k_v = (C_vv - G s_v^2 / s_u^2) s_u / s_v.
 // Damping maps as stiffness does (the forces are linear in the strain rate alike). A line along u
 // stands for a strip s_v wide: K_u = B_u s_v / s_u^3, K_v = B_v s_u / s_v^3 (BendingFamily).
-// Every particle stands for a tile of s_u x s_v, as every line stands for a strip of one
-// spacing: m = rho s_u s_v, so that load and stiffness agree everywhere (a cloth of nx x ny
-// particles is, for both, nx s_u x ny s_v of fabric: half a spacing more on each side than its
-// outline, an error of first order in the spacing).
+// The cells are the fabric (LatticeWeights, lumped): an inner particle has the mass of a cell,
+// m = rho s_u s_v, a boundary one half or a quarter of it, and a line along the boundary stands
+// for a strip half a spacing wide, so that load and stiffness agree everywhere and a cloth of
+// nx x ny particles is (nx - 1) s_u x (ny - 1) s_v of fabric, its outline (validate refuses a
+// fabric of fewer than 2 x 2 particles, which would have no cells).
 // Buckling: a structural spring along u stands for a strip s_v wide and s_u long of rigidity B_u,
 // so b = B_u s_v / s_u^2 (and b = B_v s_u / s_v^2 along v).
 namespace {
@@ -236,6 +237,8 @@ ClothModel make_cloth_model(const ClothSpec& unresolved) {
   m.thickness = spec.thickness ? *spec.thickness : kThicknessPerSpacing * smallest_spacing(spec);
   m.self_collision = spec.self_collision;
   if (spec.shape) m.cut = detail::cut_lattice(*spec.shape, m.nx, m.ny, m.cell_u, m.cell_v);
+  m.lumped = spec.fabric.has_value();
+  if (m.cut || m.lumped) m.weights = detail::lattice_weights(m.cut.get(), m.nx, m.ny, m.lumped);
   return m;
 }
 

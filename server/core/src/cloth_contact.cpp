@@ -295,7 +295,7 @@ int ContactSolver::certify_and_zone(double h) {
       m_zone_sum[root] = dx;
       m_zone_mass[root] = -1.0;
     } else if (m_zone_mass[root] >= 0.0) {
-      const double mass = m_members[member].model->mass;
+      const double mass = m_members[member].model->particle_mass(r.particle);
       m_zone_sum[root] += mass * dx;
       m_zone_mass[root] += mass;
     }

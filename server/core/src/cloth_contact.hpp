@@ -191,14 +191,18 @@ class ContactSolver {
   Vec3 v(Ref r) const { return m_members[r.member].v->row(r.particle).transpose(); }
   int slot(Ref r) const { return m_offset[r.member] + r.particle; }
   int member_of(int slot) const;
-  double inverse_mass(Ref r) const { return m_pinned[slot(r)] ? 0.0 : m_inverse_mass[r.member]; }
+  double inverse_mass(Ref r) const {
+    if (m_pinned[slot(r)]) return 0.0;
+    const ClothModel& m = *m_members[r.member].model;
+    return m.weights ? m_inverse_mass[r.member] * m.weights->inverse_share[r.particle] : m_inverse_mass[r.member];
+  }
   int find(int s);
 
   ContactMember* m_members = nullptr;
   int m_member_count = 0;
   std::vector<int> m_offset;           // (members + 1) first slot of each member's particles
   std::vector<char> m_pinned;          // per slot
-  std::vector<double> m_inverse_mass;  // per member, 1/kg
+  std::vector<double> m_inverse_mass;  // per member, of an inner particle, 1/kg
   std::vector<Pair> m_pairs;
   std::vector<SweepRow> m_rows;  // the pairs the response sweeps
   std::vector<int> m_row_pair;   // per row, its pair

@@ -49,6 +49,7 @@ void LeafFeatures::gather(const PatchTree& tree, int node, const std::vector<Swe
   const PatchTree::Node& n = tree.node(node);
   const int nx = tree.nx(), ny = tree.ny();
   const LatticeCut* cut = tree.cut();  // a cut lattice's features are those of its kept cells
+  const auto kept = [&](int ci, int cj) { return !cut || (ci >= 0 && cj >= 0 && cut->kept_cell(ci, cj, nx)); };
   const auto box_of = [&](std::initializer_list<int> ps) {
     Aabb b;
     for (int p : ps) {
@@ -66,9 +67,10 @@ void LeafFeatures::gather(const PatchTree& tree, int node, const std::vector<Swe
       const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
       if (cut && !cut->present(a)) continue;  // and so is every edge from it
       points.push_back({{a, -1, -1}, box_of({a})});
-      if (i + 1 < nx && (!cut || cut->spring[0][a] != 0.0)) edges.push_back({{a, b, -1}, box_of({a, b})});
-      if (j + 1 < ny && (!cut || cut->spring[1][a] != 0.0)) edges.push_back({{a, c, -1}, box_of({a, c})});
-      if (i + 1 < nx && j + 1 < ny && (!cut || cut->kept_cell(i, j, nx))) edges.push_back({{a, d, -1}, box_of({a, d})});
+      // An edge along u is kept with a cell above or below it, along v with one right or left.
+      if (i + 1 < nx && (kept(i, j) || kept(i, j - 1))) edges.push_back({{a, b, -1}, box_of({a, b})});
+      if (j + 1 < ny && (kept(i, j) || kept(i - 1, j))) edges.push_back({{a, c, -1}, box_of({a, c})});
+      if (i + 1 < nx && j + 1 < ny && kept(i, j)) edges.push_back({{a, d, -1}, box_of({a, d})});
     }
   }
   for (int j = n.cj0; j < n.cj1; ++j) {

@@ -76,8 +76,12 @@ class KernelScratch {
   void resize(int nx) {
     m_nx = nx;
     m_stride = padded_stride(nx);
-    const int rows = kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3 + 1 + 3;
-    m_storage.assign(static_cast<std::size_t>(rows) * m_stride);
+    m_storage.assign(static_cast<std::size_t>(kLumpedRows + 2) * m_stride);
+    for (int edge = 0; edge < 2; ++edge) {
+      double* r = row(kLumpedRows + edge);
+      std::fill_n(r, nx, edge ? 2.0 : 1.0);
+      r[0] = r[nx - 1] = edge ? 4.0 : 2.0;
+    }
   }
   int nx() const { return m_nx; }
   // Force on the first particle of family f's spring starting at (i, j), for slot = j % 3.
@@ -90,12 +94,18 @@ class KernelScratch {
   double* bending(int slot, int family, int comp) {
     return row(kRingDepth * (kSpringFamilies + kAeroTriangles) * 3 + (slot * kBendingFamilies + family) * 3 + comp);
   }
-  const double* zeros() { return row(kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3); }
-  double* accel(int comp) {
-    return row(kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3 + 1 + comp);
-  }
+  const double* zeros() { return row(kElementRows); }
+  double* accel(int comp) { return row(kAccelRows + comp); }
+  // A whole lumped cloth's 1 / share along an inner row (2, 1, ..., 1, 2) and along its first
+  // or last (4, 2, ..., 2, 4).
+  const double* lumped_row(bool edge) { return row(kLumpedRows + (edge ? 1 : 0)); }
 
  private:
+  // The rows after the element rings: a row of zeros, the three acceleration rows, the two
+  // lumped patterns.
+  static constexpr int kElementRows = kRingDepth * (kSpringFamilies + kAeroTriangles + kBendingFamilies) * 3;
+  static constexpr int kAccelRows = kElementRows + 1;
+  static constexpr int kLumpedRows = kAccelRows + 3;
   double* row(int k) { return m_storage.data() + static_cast<std::size_t>(k) * m_stride + kPad; }
   int m_nx = 0;
   int m_stride = 0;
@@ -111,7 +121,7 @@ enum class SpringLaw { hooke, hooke_noting_onset, buckling };
 // where, by the buckling law, a spring compressed past its onset, y = 1 - L / L0 > y*, has
 // -(b phi(min(y, 1/2)) + k L0 max(0, y - 1/2)) in place of k (L - L0) (buckling.hpp). Undamped
 // springs (kDamped false, c = 0) read no velocities. A cut cloth's springs (kCut) are weighted
-// by weight[i], 0 or 1 (LatticeCut). Returns whether some spring is past its onset
+// by weight[i] (LatticeWeights). Returns whether some spring is past its onset
 // (hooke_noting_onset; false otherwise).
 template <bool kDamped, SpringLaw kLaw, bool kCut>
 bool spring_row(const SpringFamily& fam, const RowSource& x, const RowSource& v, int j, int lo, int hi,
@@ -188,7 +198,7 @@ void family_row(const SpringFamily& fam, const RowSource& x, const RowSource& v,
 // Bending triples of one family starting in row j, i in [0, hi): with
 //   D = x_p2 - 2 x_p1 + x_p0  (p_k = (i + k di, j + k dj)),  g = K D + c dD/dt,
 // the force is -g on p0 and p2 and +2 g on p1 (BendingFamily). Undamped (kDamped false): no
-// velocities read. A cut cloth's triples (kCut) are weighted by weight[i].
+// velocities read. A cut cloth's triples (kCut) are weighted by weight[i] (LatticeWeights).
 template <bool kDamped, bool kCut>
 void bending_row(const BendingFamily& fam, const RowSource& x, const RowSource& v, int j, int hi,
                  const double* __restrict weight, KernelScratch& s, int slot, int family) {
@@ -215,7 +225,7 @@ void bending_row(const BendingFamily& fam, const RowSource& x, const RowSource& 
 //   A = (p00, p10, p11), B = (p00, p11, p01),  N = (b - a) x (c - a) = 2 area * n,
 //   F = c_a area ((u - v_tri) . n) n = c_a ((u - v_tri) . N) N / (2 |N|), a third per vertex.
 // u = wind velocity (m/s), c_a = coefficient (kg/(m^2 s)). A cut cloth's quads (kCut) are
-// weighted by weight[i] (their cells').
+// weighted by weight[i] (their cells', LatticeCut::cell).
 template <bool kCut>
 void aero_row(const Vec3& wind_velocity, double coefficient, const RowSource& x, const RowSource& v, int nx, int j,
               const double* __restrict weight, KernelScratch& s, int slot) {
@@ -279,8 +289,23 @@ inline bool has_bending(const ClothModel& m) { return m.bending[0].stiffness > 0
 inline int family_lo(const SpringFamily& f) { return std::max(0, -f.di); }
 inline int family_hi(const SpringFamily& f, int nx) { return nx - std::max(0, f.di); }
 
+// A whole lumped cloth's elements along its boundary lines weigh 1/2 (LatticeWeights): those
+// along u (dj = 0) on rows 0 and ny - 1, those along v (di = 0) on columns 0 and nx - 1. Applied
+// to the element row [lo, hi) just computed. Halving is exact, so these are bit for bit the
+// forces of a cut cloth's elements of weight 1/2.
+inline void halve_boundary(int di, int dj, int nx, int ny, int j, int lo, int hi, double* const* out) {
+  for (int c = 0; c < 3; ++c) {
+    if (dj == 0 && (j == 0 || j == ny - 1)) {
+      for (int i = lo; i < hi; ++i) out[c][i] *= 0.5;
+    } else if (di == 0) {
+      if (lo == 0) out[c][0] *= 0.5;
+      if (hi == nx) out[c][nx - 1] *= 0.5;
+    }
+  }
+}
+
 // Computes the elements owned by row j that reach row `first_needed` or above; a cut cloth's
-// (kCut) weighted by the LatticeCut's weights.
+// (kCut) weighted by its LatticeWeights, a whole lumped cloth's boundary halved.
 template <bool kCut>
 void row_elements_of(const ClothModel& m, const RowSource& x, const RowSource& v, int j, int first_needed,
                      KernelScratch& s) {
@@ -291,10 +316,11 @@ void row_elements_of(const ClothModel& m, const RowSource& x, const RowSource& v
     if (j + fam.dj >= m.ny || j + fam.dj < first_needed || !runs_family(m, fam)) continue;
     const int lo = family_lo(fam), hi = family_hi(fam, m.nx);
     double* const out[3] = {s.spring(slot, f, 0), s.spring(slot, f, 1), s.spring(slot, f, 2)};
-    const double* weight = kCut ? m.cut->spring[f].data() + row : nullptr;
+    const double* weight = kCut ? m.weights->spring[f].data() + row : nullptr;
     const bool damped = fam.damping > 0.0 || !m.skip_inactive_terms;
     damped ? family_row<true, kCut>(fam, x, v, j, lo, hi, weight, out[0], out[1], out[2])
            : family_row<false, kCut>(fam, x, v, j, lo, hi, weight, out[0], out[1], out[2]);
+    if (!kCut && m.lumped) halve_boundary(fam.di, fam.dj, m.nx, m.ny, j, lo, hi, out);
   }
   if (runs_aero(m) && j + 1 < m.ny && j + 1 >= first_needed) {
     aero_row<kCut>(m.forces.wind.velocity, aero_coefficient(m), x, v, m.nx, j,
@@ -306,11 +332,15 @@ void row_elements_of(const ClothModel& m, const RowSource& x, const RowSource& v
     const int last_row = j + 2 * fam.dj;
     const int hi = m.nx - 2 * fam.di;
     if (last_row >= m.ny || last_row < first_needed || hi <= 0) continue;
-    const double* weight = kCut ? m.cut->bending[b].data() + row : nullptr;
+    const double* weight = kCut ? m.weights->bending[b].data() + row : nullptr;
     if (fam.damping > 0.0) {
       bending_row<true, kCut>(fam, x, v, j, hi, weight, s, slot, b);
     } else {
       bending_row<false, kCut>(fam, x, v, j, hi, weight, s, slot, b);
+    }
+    if (!kCut && m.lumped) {
+      double* const out[3] = {s.bending(slot, b, 0), s.bending(slot, b, 1), s.bending(slot, b, 2)};
+      halve_boundary(fam.di, fam.dj, m.nx, m.ny, j, 0, hi, out);
     }
   }
 }
@@ -320,13 +350,22 @@ inline void row_elements(const ClothModel& m, const RowSource& x, const RowSourc
   m.cut ? row_elements_of<true>(m, x, v, j, first_needed, s) : row_elements_of<false>(m, x, v, j, first_needed, s);
 }
 
-// a = F / m + g for row j, F the sum of the six spring families (out of row j: +f, into row j
-// from row j - dj: -f), the bending triples that hold particle (i, j) as p0, p1 or p2
+// How a lattice weighs its particles (LatticeWeights): all whole (tiles); a whole lumped cloth,
+// whose shares are 1/2 on the boundary rows and columns and 1/4 at the corners; or a cut
+// cloth, with a share per particle, and absent particles.
+enum class LatticeKind { tiles, lumped, cut };
+
+// a = F / m_p + g for row j, F the sum of the six spring families (out of row j: +f, into row
+// j from row j - dj: -f), the bending triples that hold particle (i, j) as p0, p1 or p2
 // (-g + 2 g - g, BendingFamily), the aerodynamic triangles of quad rows j and j-1, viscous
-// wind c_w (u - v) and global damping -c_d v. Writes out[c][i] (by default s.accel()). A cut
-// cloth's absent particles (kCut, weight 0) have none: they never move.
-template <bool kAero, bool kViscous, bool kBending, bool kCut>
+// wind c_w (u - v) and global damping -c_d v. With shares (m_p = share m, kKind lumped or cut),
+// the elements' sum is divided by the share and the drag terms are not, so that they damp every
+// particle at the same rate: a = (F / share + c_w (u - v) - c_d v) / m + g. Writes out[c][i]
+// (by default s.accel()). A cut cloth's absent particles (weight 0) have no acceleration: they
+// never move.
+template <bool kAero, bool kViscous, bool kBending, LatticeKind kKind>
 void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
+  constexpr bool kCut = kKind == LatticeKind::cut;
   const int nx = m.nx;
   const int slot = j % kRingDepth;
   const double inv_mass = 1.0 / m.mass;
@@ -334,6 +373,7 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
   const double cw = kViscous ? viscous_coefficient(m) : 0.0;
   const double* zeros = s.zeros();
   const double* __restrict present = kCut ? m.cut->particle.data() + static_cast<long>(j) * nx : nullptr;
+  const double* __restrict inverse_share = kCut ? m.weights->inverse_share.data() + static_cast<long>(j) * nx : nullptr;
   for (int c = 0; c < 3; ++c) {
     const double* out[kSpringFamilies];
     const double* in[kSpringFamilies];
@@ -363,9 +403,8 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
     const double u = kViscous ? m.forces.wind.velocity[c] : 0.0;
     const double* __restrict vr = v.row(c, j);
     double* __restrict a = out_rows[c];
-    // The output row is never one of the input rows: no dependence between iterations.
-#pragma GCC ivdep
-    for (int i = 0; i < nx; ++i) {
+    // Particle i's elements' force, N.
+    const auto element_sum = [&](int i) {
       // Summed as a tree (short dependency chains): by family type, then out minus in.
       double f = ((out[0][i] + out[1][i]) + (out[2][i] + out[3][i]) + (out[4][i] + out[5][i])) -
                  ((in[0][i] + in[1][i]) + (in[2][i] + in[3][i]) + (in[4][i] + in[5][i]));
@@ -376,37 +415,60 @@ void finish_row_impl(const ClothModel& m, const RowSource& v, int j, KernelScrat
         // p00 of quad i (A, B), p10 of quad i-1 (A); p11 of quad i-1 below (A, B), p01 of quad i below (B).
         f += (aa[i] + ab[i] + aa[i - 1]) + (pa[i - 1] + pb[i - 1] + pb[i]);
       }
+      return f;
+    };
+    // Particle i's acceleration from f, its elements' force over its share.
+    const auto accelerate = [&](int i, double f) {
       if constexpr (kViscous) f += cw * (u - vr[i]);
       if constexpr (kCut) {
         a[i] = ((f - cd * vr[i]) * inv_mass + g) * present[i];
       } else {
         a[i] = (f - cd * vr[i]) * inv_mass + g;
       }
+    };
+    // The output row is never one of the input rows: no dependence between iterations.
+    if constexpr (kKind == LatticeKind::tiles) {
+#pragma GCC ivdep
+      for (int i = 0; i < nx; ++i) accelerate(i, element_sum(i));
+    } else if constexpr (kKind == LatticeKind::cut) {
+#pragma GCC ivdep
+      for (int i = 0; i < nx; ++i) accelerate(i, element_sum(i) * inverse_share[i]);
+    } else {
+      // Lumped: 1 / share by the row's pattern (KernelScratch::lumped_row), an L1-resident row
+      // rather than a per-particle array.
+      const double* __restrict pattern = s.lumped_row(j == 0 || j == m.ny - 1);
+#pragma GCC ivdep
+      for (int i = 0; i < nx; ++i) accelerate(i, element_sum(i) * pattern[i]);
     }
   }
 }
 
-template <bool kBending, bool kCut>
+template <bool kBending, LatticeKind kKind>
 void finish_row_with(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
   const bool aero = runs_aero(m);
   const bool viscous = runs_viscous_wind(m);
   if (aero) {
-    viscous ? finish_row_impl<true, true, kBending, kCut>(m, v, j, s, out_rows)
-            : finish_row_impl<true, false, kBending, kCut>(m, v, j, s, out_rows);
+    viscous ? finish_row_impl<true, true, kBending, kKind>(m, v, j, s, out_rows)
+            : finish_row_impl<true, false, kBending, kKind>(m, v, j, s, out_rows);
   } else {
-    viscous ? finish_row_impl<false, true, kBending, kCut>(m, v, j, s, out_rows)
-            : finish_row_impl<false, false, kBending, kCut>(m, v, j, s, out_rows);
+    viscous ? finish_row_impl<false, true, kBending, kKind>(m, v, j, s, out_rows)
+            : finish_row_impl<false, false, kBending, kKind>(m, v, j, s, out_rows);
+  }
+}
+
+template <bool kBending>
+void finish_row_of(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
+  if (m.cut) {
+    finish_row_with<kBending, LatticeKind::cut>(m, v, j, s, out_rows);
+  } else if (m.lumped) {
+    finish_row_with<kBending, LatticeKind::lumped>(m, v, j, s, out_rows);
+  } else {
+    finish_row_with<kBending, LatticeKind::tiles>(m, v, j, s, out_rows);
   }
 }
 
 inline void finish_row(const ClothModel& m, const RowSource& v, int j, KernelScratch& s, double* const* out_rows) {
-  if (m.cut) {
-    has_bending(m) ? finish_row_with<true, true>(m, v, j, s, out_rows)
-                   : finish_row_with<false, true>(m, v, j, s, out_rows);
-  } else {
-    has_bending(m) ? finish_row_with<true, false>(m, v, j, s, out_rows)
-                   : finish_row_with<false, false>(m, v, j, s, out_rows);
-  }
+  has_bending(m) ? finish_row_of<true>(m, v, j, s, out_rows) : finish_row_of<false>(m, v, j, s, out_rows);
 }
 
 // Calls sink(j, a) for each row j in [row_begin, row_end), in order, where a[c][i] is the

@@ -13,19 +13,15 @@
 
 namespace drape::detail {
 
-// Whether the spring of family `family`, or the bending triple, starting at particle p is kept
-// (LatticeCut): every element of a whole lattice is.
-inline bool kept_spring(const ClothModel& m, int family, int p) { return !m.cut || m.cut->spring[family][p] != 0.0; }
-inline bool kept_triple(const ClothModel& m, int family, int p) { return !m.cut || m.cut->bending[family][p] != 0.0; }
-
-// Calls f(family, p, q) for every spring p -> q of the cloth.
+// Calls f(family, p, q, w) for every spring p -> q of the cloth, of weight w (LatticeWeights).
 template <class F>
 void for_each_spring(const ClothModel& m, F&& f) {
   for (int k = 0; k < kSpringFamilies; ++k) {
     const SpringFamily& fam = m.springs[k];
     for (int j = 0; j + fam.dj < m.ny; ++j) {
       for (int i = std::max(0, -fam.di); i < m.nx - std::max(0, fam.di); ++i) {
-        if (kept_spring(m, k, m.index(i, j))) f(fam, m.index(i, j), m.index(i + fam.di, j + fam.dj));
+        const double w = m.spring_weight(k, m.index(i, j));
+        if (w != 0.0) f(fam, m.index(i, j), m.index(i + fam.di, j + fam.dj), w);
       }
     }
   }
@@ -52,35 +48,49 @@ inline double spring_energy(const SpringFamily& fam, double length) {
   return 0.5 * fam.stiffness * stretch * stretch;
 }
 
-// E = sum 1/2 m |v|^2 + sum_springs spring_energy + sum_triples 1/2 K |D|^2 - sum m g . x
+// E = sum 1/2 m_p |v|^2 + sum_springs w spring_energy + sum_triples w 1/2 K |D|^2 - sum m_p g . x,
+// w the elements' weights and m_p the particles' masses (LatticeWeights).
 inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {
   Energy e;
-  e.kinetic = 0.5 * m.mass * v.square().sum();
-  for_each_spring(m, [&](const SpringFamily& fam, int p, int q) { e.elastic += spring_energy(fam, spring_length(x, p, q)); });
+  if (m.weights) {
+    const Eigen::Map<const Eigen::ArrayXd> share(m.weights->share.data(), m.particle_count());
+    e.kinetic = 0.5 * m.mass * (share * v.square().rowwise().sum()).sum();
+    e.gravity = -m.mass * (share * (x.matrix() * m.forces.gravity).array()).sum();
+  } else {
+    e.kinetic = 0.5 * m.mass * v.square().sum();
+    for (int c = 0; c < 3; ++c) e.gravity -= m.mass * m.forces.gravity[c] * x.col(c).sum();
+  }
+  for_each_spring(m, [&](const SpringFamily& fam, int p, int q, double w) {
+    e.elastic += w * spring_energy(fam, spring_length(x, p, q));
+  });
   for (int b = 0; b < 2; ++b) {
     const BendingFamily& fam = m.bending[b];
     if (!(fam.stiffness > 0.0)) continue;
     for (int j = 0; j + 2 * fam.dj < m.ny; ++j) {
       for (int i = 0; i + 2 * fam.di < m.nx; ++i) {
         const int p0 = m.index(i, j), p1 = m.index(i + fam.di, j + fam.dj), p2 = m.index(i + 2 * fam.di, j + 2 * fam.dj);
-        if (!kept_triple(m, b, p0)) continue;
-        e.elastic += 0.5 * fam.stiffness * (x.row(p2) - 2.0 * x.row(p1) + x.row(p0)).matrix().squaredNorm();
+        const double w = m.bending_weight(b, p0);
+        if (w == 0.0) continue;
+        e.elastic += w * 0.5 * fam.stiffness * (x.row(p2) - 2.0 * x.row(p1) + x.row(p0)).matrix().squaredNorm();
       }
     }
   }
-  if (m.cut) {
-    for (int p : m.cut->vertices) e.gravity -= m.mass * m.forces.gravity.dot(x.row(p).matrix().transpose());
-  } else {
-    for (int c = 0; c < 3; ++c) e.gravity -= m.mass * m.forces.gravity[c] * x.col(c).sum();
-  }
   return e;
+}
+
+// The cloth's mass, kg.
+inline double total_mass(const ClothModel& m) {
+  if (!m.weights) return m.mass * m.particle_count();
+  double shares = 0.0;
+  for (double s : m.weights->share) shares += s;
+  return m.mass * shares;
 }
 
 // A characteristic energy of the cloth: kinetic + elastic + the work of lifting it by its own
 // size, so that relative energy changes mean something even for a cloth starting at rest.
 inline double energy_scale(const ClothModel& m, const Energy& e) {
   const double size = std::hypot(m.cell_u * (m.nx - 1), m.cell_v * (m.ny - 1));
-  return e.kinetic + e.elastic + m.mass * m.present_count() * m.forces.gravity.norm() * size + 1e-300;
+  return e.kinetic + e.elastic + total_mass(m) * m.forces.gravity.norm() * size + 1e-300;
 }
 
 // Largest |L - L0| / L0 over the structural springs starting in rows [row_begin, row_end)
@@ -98,7 +108,7 @@ inline double max_structural_strain(const ClothModel& m, const Field3& x, int ro
     const int offset = fam.dj * m.nx + fam.di;  // index of q minus index of p
     const double inv_rest = 1.0 / fam.rest_length;
     // A cut cloth's springs that no kept cell carries count as unstrained.
-    const double* weight = m.cut ? m.cut->spring[k].data() : nullptr;
+    const double* weight = m.weights ? m.weights->spring[k].data() : nullptr;
     for (int j = row_begin; j < row_end && j + fam.dj < m.ny; ++j) {
       for (int p = j * m.nx; p < j * m.nx + m.nx - fam.di; ++p) {
         const double dx = px[p + offset] - px[p];
@@ -150,7 +160,9 @@ inline double largest_eigenvalue_bound(double a, double b, double c, double d, d
 // How the springs meeting at a particle combine: the largest over the free particles of rows
 // [row_begin, row_end) of the largest eigenvalue (bounded above within a few percent) of
 //   sum_s k_s e_s e_s^T  (N/m)   and   sum_s c_s e_s e_s^T  (N s/m),
-// e_s the unit direction of each spring s at the particle, in the shape x. On a flat lattice the
+// e_s the unit direction of each spring s at the particle, in the shape x, k_s and c_s weighted
+// (LatticeWeights) and divided by the particle's share (so that the load measures
+// acceleration per displacement, times the mass of an inner particle). On a flat lattice the
 // structural springs are orthogonal and these are 2 k; when shear folds the two directions onto
 // one they reach 4 k: the lattice is stiffer, and damps faster, than its rest shape (see
 // Alignment in stability.hpp). Pinned particles do not count: their motion is prescribed, and
@@ -187,10 +199,11 @@ inline SpringLoad max_spring_load(const ClothModel& m, const Field3& x, const Fr
           const double* __restrict yq = py + static_cast<long>(jq) * nx + di;
           const double* __restrict zq = pz + static_cast<long>(jq) * nx + di;
           const double kf = fam.stiffness, cf = fam.damping;
-          // A cut cloth's spring between p = (i, j) and q = (i + di, jq) starts at p (side +1) or q.
-          const double* weight =
-              m.cut ? m.cut->spring[family].data() + static_cast<long>(side > 0 ? j : jq) * nx + (side > 0 ? 0 : di)
-                    : nullptr;
+          // The weight of the spring between p = (i, j) and q = (i + di, jq), which starts at p
+          // (side +1) or q (LatticeWeights).
+          const double* weight = m.weights ? m.weights->spring[family].data() +
+                                                 static_cast<long>(side > 0 ? j : jq) * nx + (side > 0 ? 0 : di)
+                                           : nullptr;
           for (int i = lo; i < hi; ++i) {
             const double dx = xq[i] - xp[i], dy = yq[i] - yp[i], dz = zq[i] - zp[i];
             const double length2 = dx * dx + dy * dy + dz * dz;
@@ -208,6 +221,13 @@ inline SpringLoad max_spring_load(const ClothModel& m, const Field3& x, const Fr
       for (int n = 0; n < i1 - i0; ++n) {
         k_top[n] = largest_eigenvalue_bound(k[0][n], k[1][n], k[2][n], k[3][n], k[4][n], k[5][n]);
         c_top[n] = largest_eigenvalue_bound(c[0][n], c[1][n], c[2][n], c[3][n], c[4][n], c[5][n]);
+      }
+      if (m.weights) {  // per unit of an inner particle's mass: the load over the share
+        const double* inverse_share = m.weights->inverse_share.data() + static_cast<long>(j) * nx + i0;
+        for (int n = 0; n < i1 - i0; ++n) {
+          k_top[n] *= inverse_share[n];
+          c_top[n] *= inverse_share[n];
+        }
       }
       free.for_row(j, [&](int lo, int hi) {
         for (int i = std::max(lo, i0); i < std::min(hi, i1); ++i) {

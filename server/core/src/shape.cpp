@@ -254,13 +254,19 @@ std::string validate_cut(const ClothShape& s, int nx, int ny, double cell_u, dou
   return out.str();
 }
 
+// Entry (i, j) of a per-particle array of an nx-wide lattice, 0 outside it.
+struct LatticeAt {
+  int nx, ny;
+  double operator()(const std::vector<double>& a, int i, int j) const {
+    return i >= 0 && j >= 0 && i < nx && j < ny ? a[j * nx + i] : 0.0;
+  }
+};
+
 std::shared_ptr<const LatticeCut> cut_lattice(const ClothShape& s, int nx, int ny, double cell_u, double cell_v) {
   auto cut = std::make_shared<LatticeCut>();
   const int n = nx * ny;
   const std::vector<char> kept = kept_cells(s, nx, ny, cell_u, cell_v);
-  const auto at = [&](const std::vector<double>& a, int i, int j) {
-    return i >= 0 && j >= 0 && i < nx && j < ny ? a[j * nx + i] : 0.0;
-  };
+  const LatticeAt at{nx, ny};
   cut->cell.assign(kept.begin(), kept.end());
   const std::vector<double>& cell = cut->cell;
   cut->particle.assign(n, 0.0);
@@ -271,27 +277,59 @@ std::shared_ptr<const LatticeCut> cut_lattice(const ClothShape& s, int nx, int n
       (held ? cut->vertices : cut->absent).push_back(j * nx + i);
     }
   }
-  // The families in make_cloth_model's order: structural u, v; shear (1, 1), (-1, 1); flex u, v.
-  std::array<std::vector<double>, kSpringFamilies>& spring = cut->spring;
-  for (auto& f : spring) f.assign(n, 0.0);
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const int p = j * nx + i;
-      spring[0][p] = std::max(at(cell, i, j), at(cell, i, j - 1));  // (i, j)-(i+1, j): the cells above and below
-      spring[1][p] = std::max(at(cell, i, j), at(cell, i - 1, j));  // (i, j)-(i, j+1): right and left
-      spring[2][p] = at(cell, i, j);                                // (i, j)-(i+1, j+1)
-      spring[3][p] = at(cell, i - 1, j);                            // (i, j)-(i-1, j+1)
-    }
-  }
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const int p = j * nx + i;
-      spring[4][p] = at(spring[0], i, j) * at(spring[0], i + 1, j);  // both structural springs it spans
-      spring[5][p] = at(spring[1], i, j) * at(spring[1], i, j + 1);
-    }
-  }
-  cut->bending = {spring[4], spring[5]};
   return cut;
+}
+
+std::shared_ptr<const LatticeWeights> lattice_weights(const LatticeCut* cut, int nx, int ny, bool lumped) {
+  auto w = std::make_shared<LatticeWeights>();
+  const int n = nx * ny;
+  const LatticeAt at{nx, ny};
+  // Kept cells: the cut's, or every cell of the rectangle.
+  std::vector<double> whole;
+  if (!cut) {
+    whole.assign(n, 0.0);
+    for (int j = 0; j + 1 < ny; ++j) std::fill_n(whole.begin() + j * nx, nx - 1, 1.0);
+  }
+  const std::vector<double>& cell = cut ? cut->cell : whole;
+  // The families in make_cloth_model's order: structural u, v; shear (1, 1), (-1, 1); flex u, v.
+  std::array<std::vector<double>, kSpringFamilies>& spring = w->spring;
+  for (auto& f : spring) f.assign(n, 0.0);
+  w->share.assign(n, 0.0);
+  w->inverse_share.assign(n, 0.0);
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int p = j * nx + i;
+      // The cells above-right, below-right and above-left of p, and how many around it are kept.
+      const double above = at(cell, i, j), below = at(cell, i, j - 1), left = at(cell, i - 1, j);
+      const double cells = above + below + left + at(cell, i - 1, j - 1);
+      spring[2][p] = above;  // (i, j)-(i+1, j+1)
+      spring[3][p] = left;   // (i, j)-(i-1, j+1)
+      if (lumped) {
+        spring[0][p] = 0.5 * (above + below);  // (i, j)-(i+1, j): half a strip per kept cell beside it
+        spring[1][p] = 0.5 * (above + left);   // (i, j)-(i, j+1)
+        // (i, j)-(i+2, j): half a strip on each side where both cells it crosses are kept
+        spring[4][p] = 0.5 * (above * at(cell, i + 1, j) + below * at(cell, i + 1, j - 1));
+        spring[5][p] = 0.5 * (above * at(cell, i, j + 1) + left * at(cell, i - 1, j + 1));  // (i, j)-(i, j+2)
+        w->share[p] = 0.25 * cells;
+      } else {
+        spring[0][p] = std::max(above, below);
+        spring[1][p] = std::max(above, left);
+        w->share[p] = cells > 0.0 ? 1.0 : 0.0;
+      }
+      w->inverse_share[p] = w->share[p] > 0.0 ? 1.0 / w->share[p] : 0.0;
+    }
+  }
+  if (!lumped) {  // tiles: a flex spring or triple is kept if both structural springs it spans are
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        const int p = j * nx + i;
+        spring[4][p] = at(spring[0], i, j) * at(spring[0], i + 1, j);
+        spring[5][p] = at(spring[1], i, j) * at(spring[1], i, j + 1);
+      }
+    }
+  }
+  w->bending = {spring[4], spring[5]};
+  return w;
 }
 
 }  // namespace detail

@@ -1,6 +1,6 @@
 #pragma once
-// Cloth shapes (ClothShape): which lattice particles an outline holds, and the LatticeCut it
-// leaves.
+// Cloth shapes (ClothShape): which lattice particles an outline holds, the LatticeCut it
+// leaves, and the weights (LatticeWeights) of the cloth that remains.
 
 #include <memory>
 #include <string>
@@ -26,5 +26,9 @@ std::string validate_cut(const ClothShape& shape, int nx, int ny, double cell_u,
 
 // The cut of an nx x ny lattice of spacings (cell_u, cell_v) m by a valid outline.
 std::shared_ptr<const LatticeCut> cut_lattice(const ClothShape& shape, int nx, int ny, double cell_u, double cell_v);
+
+// The weights (LatticeWeights) of an nx x ny lattice, cut (cut not null) or whole, lumped or of
+// tiles.
+std::shared_ptr<const LatticeWeights> lattice_weights(const LatticeCut* cut, int nx, int ny, bool lumped);
 
 }  // namespace drape::detail

@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 
+#include "shape.hpp"
 #include "world.hpp"
 
 namespace drape {
@@ -198,9 +199,16 @@ void Simulation::set_mechanics(ClothId id, const ClothSpec& spec) {
   ClothSpec uncut = kept;  // the springs, bending and mass do not depend on the cut, which is kept
   uncut.shape.reset();
   const ClothModel rebuilt = make_cloth_model(uncut);
-  e.data.model.springs = rebuilt.springs;
-  e.data.model.bending = rebuilt.bending;
-  e.data.model.mass = rebuilt.mass;
+  ClothModel& model = e.data.model;
+  model.springs = rebuilt.springs;
+  model.bending = rebuilt.bending;
+  model.mass = rebuilt.mass;
+  if (model.lumped != rebuilt.lumped) {  // a fabric given per-spring values, or the reverse
+    model.lumped = rebuilt.lumped;
+    model.weights = model.cut || model.lumped
+                        ? detail::lattice_weights(model.cut.get(), model.nx, model.ny, model.lumped)
+                        : nullptr;
+  }
   m_world->rebuild(e);
 }
 

@@ -116,7 +116,14 @@ NormalMode highest_mode(const ClothSpec& spec) {
   const Field3 x0 = initial_positions(spec);
   const Field3 v = Field3::Zero(x0.rows(), 3);
   const Eigen::Index n = x0.rows();
-  Eigen::MatrixXd k(3 * n, 3 * n);  // column c: -m d(a)/d(x_c), x_c = component c / n of particle c % n
+  // The masses m_p of the 3n coordinates (component c / n of particle c % n); an absent
+  // particle's, which nothing moves or couples, taken as an inner one's.
+  Eigen::VectorXd mass(3 * n);
+  for (Eigen::Index c = 0; c < 3 * n; ++c) {
+    const double share = m.share(static_cast<int>(c % n));
+    mass(c) = m.mass * (share > 0.0 ? share : 1.0);
+  }
+  Eigen::MatrixXd k(3 * n, 3 * n);  // column c: -M d(a)/d(x_c)
   const double eps = 1e-7;          // m
   Field3 a_plus, a_minus;
   for (Eigen::Index col = 0; col < 3 * n; ++col) {
@@ -126,13 +133,17 @@ NormalMode highest_mode(const ClothSpec& spec) {
     x(col % n, col / n) -= 2 * eps;
     accelerations(m, x, v, a_minus);
     const Field3 da = (a_plus - a_minus) / (2 * eps);
-    k.col(col) = -m.mass * Eigen::Map<const Eigen::VectorXd>(da.data(), 3 * n);
+    k.col(col) = -mass.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(da.data(), 3 * n));
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (k + k.transpose()));
+  // K y = omega^2 M y, as the symmetric M^-1/2 K M^-1/2 z = omega^2 z with y = M^-1/2 z.
+  const Eigen::VectorXd root = mass.cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd scaled = root.asDiagonal() * (0.5 * (k + k.transpose())) * root.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scaled);
   const Eigen::Index top = 3 * n - 1;  // eigenvalues come in increasing order
   NormalMode mode;
-  mode.omega = std::sqrt(std::max(eigen.eigenvalues()(top), 0.0) / m.mass);
-  mode.shape = Eigen::Map<const Field3>(eigen.eigenvectors().col(top).data(), n, 3);
+  mode.omega = std::sqrt(std::max(eigen.eigenvalues()(top), 0.0));
+  const Eigen::VectorXd shape = root.cwiseProduct(eigen.eigenvectors().col(top)).normalized();
+  mode.shape = Eigen::Map<const Field3>(shape.data(), n, 3);
   return mode;
 }
 
@@ -166,9 +177,15 @@ double amplification(Method method, double omega, double gamma, double h) {
 
 StabilityEstimate estimate_stability(const ClothModel& model, Method method, double strain, Alignment alignment) {
   const double tension = std::max(0.0, strain) / (1.0 + std::max(0.0, strain));  // 1 - L0 / L
-  // Damping common to every mode: global damping and viscous wind. The aerodynamic wind damps
-  // motion along the normal only, by at most c_a * (area per particle): it is credited to the
+  // Damping common to every mode: global damping and viscous wind (per unit mass, the same rate on
+  // every particle). The aerodynamic wind damps motion along the normal only, by at most c_a times
+  // the area of wind triangles a particle carries per unit of its mass: it is credited to the
   // out-of-plane mode alone (where it is an upper bound; less damping never helps explicit Euler).
+  // A triangle gives a third of its force to each vertex, so an inner particle carries a cell, as
+  // it carries a cell's mass, and the rate credited is an inner particle's. Only the four corners
+  // of a whole lumped cloth (and some particles of a cut one's rim) carry more per unit mass, up to
+  // 4/3 where a cell's two triangles meet at a corner; the highest modes, spread over the lattice,
+  // hardly feel them, and the random stress run of drape bench stability covers it.
   double uniform_gamma = model.forces.damping;
   if (detail::has_viscous_wind(model)) uniform_gamma += model.forces.wind.coefficient;
   uniform_gamma /= model.mass;

@@ -146,20 +146,37 @@ struct BendingFamily {
   double damping = 0.0;    // c, N*s/m
 };
 
-// What of the lattice a cut cloth keeps (ClothSpec::shape), as 0/1 weights that the force kernel
-// multiplies its elements and accelerations by; each array holds one entry per lattice particle
-// p = j nx + i, for the element that starts there. A structural spring is kept if a kept cell
-// has it as an edge, a shear spring if its cell is kept, a flex spring or bending triple if both
-// structural springs it spans are kept, a wind triangle if its cell is kept.
+// What of the lattice a cut cloth keeps (ClothSpec::shape): 0/1 per lattice particle
+// p = j nx + i and per cell (i < nx-1, j < ny-1, the cell whose lowest corner is p).
 struct LatticeCut {
-  std::vector<double> particle;                             // present particles
-  std::vector<double> cell;                                 // kept cells (i < nx-1, j < ny-1)
-  std::array<std::vector<double>, kSpringFamilies> spring;  // kept springs, by family
-  std::array<std::vector<double>, 2> bending;               // kept bending triples, along u, v
-  std::vector<int> vertices;                                // the present particles, increasing
-  std::vector<int> absent;                                  // the others, increasing
+  std::vector<double> particle;  // present particles: those of a kept cell
+  std::vector<double> cell;      // kept cells
+  std::vector<int> vertices;     // the present particles, increasing
+  std::vector<int> absent;       // the others, increasing
   bool present(int p) const { return particle[p] != 0.0; }
   bool kept_cell(int i, int j, int nx) const { return cell[j * nx + i] != 0.0; }
+};
+
+// How much cloth each element and particle of a lattice stands for, as a fraction of an inner
+// one's; each array holds one entry per lattice particle p = j nx + i, for the element that
+// starts there (0: none; a wind triangle weighs as its cell, LatticeCut::cell). The force
+// kernel multiplies each element's force by its weight, and each particle's force by
+// 1 / share (its mass is share * ClothModel::mass).
+// - Tiles (the seed's model): every particle is a whole tile, every
+//   element whole; a cut keeps a structural spring if a kept cell has it as an edge, a shear
+//   spring or wind triangle if its cell is kept, a flex spring or bending triple if both
+//   structural springs it spans are kept.
+// - Lumped (a fabric's lattice, ClothModel::lumped): each kept cell gives a quarter of its
+//   mass to each of its corners, and an element along a lattice line stands for the strip of
+//   half a spacing on either side that kept cells fill: a structural spring weighs half per
+//   kept cell beside it, a flex spring or bending triple half per side on which both cells it
+//   crosses are kept. A boundary particle of a rectangle has share 1/2 (a corner 1/4), and its
+//   springs along the boundary weigh 1/2.
+struct LatticeWeights {
+  std::array<std::vector<double>, kSpringFamilies> spring;  // by family
+  std::array<std::vector<double>, 2> bending;               // triples along u, v
+  std::vector<double> share;                                // m_p / m: 0 for an absent particle
+  std::vector<double> inverse_share;                        // m / m_p, 0 for an absent particle
 };
 
 // The constant part of a cloth that a step reads: topology, rest lengths, mass, stiffness and
@@ -167,7 +184,7 @@ struct LatticeCut {
 struct ClothModel {
   int nx = 0;
   int ny = 0;
-  double mass = 0.0;    // m, kg per particle
+  double mass = 0.0;    // m, kg: of every particle (tiles) or of an inner one (lumped)
   double cell_u = 0.0;  // lattice spacing along u, m
   double cell_v = 0.0;  // lattice spacing along v, m
   std::array<SpringFamily, kSpringFamilies> springs{};  // a family of zero k and c: none
@@ -180,12 +197,25 @@ struct ClothModel {
   double thickness = 0.0;  // m, resolved from the spec
   bool self_collision = true;
   std::shared_ptr<const LatticeCut> cut;  // of a cut cloth; null: the whole lattice
+  // A fabric's lattice (validate refuses one of fewer than 2 x 2 particles): masses lumped from
+  // the cells, boundary elements weighted by the strip they stand for (LatticeWeights).
+  // Otherwise every particle and element is a whole tile, as in the seed's model.
+  bool lumped = false;
+  // Of a cut or lumped cloth (null: every weight and share is 1). The kernel reads a cut cloth's
+  // weights and shares; a whole lumped cloth's elements weigh 1 but on its boundary lines, where
+  // the kernel halves them row by row, and its shares follow two row patterns
+  // (KernelScratch::lumped_row).
+  std::shared_ptr<const LatticeWeights> weights;
 
   int particle_count() const { return nx * ny; }  // lattice particles, present or not
   int present_count() const { return cut ? static_cast<int>(cut->vertices.size()) : nx * ny; }
   bool present(int p) const { return !cut || cut->present(p); }
   bool kept_cell(int i, int j) const { return !cut || cut->kept_cell(i, j, nx); }
   int index(int i, int j) const { return j * nx + i; }
+  double share(int p) const { return weights ? weights->share[p] : 1.0; }
+  double particle_mass(int p) const { return mass * share(p); }  // kg
+  double spring_weight(int family, int p) const { return weights ? weights->spring[family][p] : 1.0; }
+  double bending_weight(int family, int p) const { return weights ? weights->bending[family][p] : 1.0; }
 };
 
 ClothModel make_cloth_model(const ClothSpec& spec);

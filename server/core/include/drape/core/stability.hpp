@@ -45,8 +45,9 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
                                      Alignment alignment = {});
 
 // The highest normal mode of the finite cloth at rest, exactly: from the dense stiffness matrix
-// K = -m da/dx (3n x 3n, built by central differences of the force function), its largest
-// eigenvalue lambda (omega = sqrt(lambda / m), rad/s) and eigenvector (n x 3, unit norm).
+// K = -M da/dx (3n x 3n, built by central differences of the force function; M the diagonal of
+// the particles' masses), the largest omega^2 of K y = omega^2 M y (omega in rad/s) and its y
+// (n x 3, unit norm).
 // O(n^3): for cloths of a few hundred particles (tests, benchmarks).
 struct NormalMode {
   double omega = 0.0;  // rad/s
