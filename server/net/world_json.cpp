@@ -189,9 +189,7 @@ void apply_parameters(const json& fields, ClothSpec& spec, ClothLabel& label) {
     // A fabric's mass is its density's: the particle_mass is an inner particle's, a cell of
     // s_u x s_v (make_cloth_model), unless the command's fabric gives its own density.
     if (spec.fabric && !(fields.contains("fabric") && fields["fabric"].contains("density"))) {
-      ClothSpec uncut = spec;  // only the spacings are needed
-      uncut.shape.reset();
-      const ClothModel lattice = make_cloth_model(uncut);
+      const ClothModel lattice = make_cloth_mechanics(spec);  // only the spacings are needed
       spec.fabric->density = spec.particle_mass / (lattice.cell_u * lattice.cell_v);
     }
   }

@@ -266,21 +266,9 @@ TEST(ServedWorld, CutClothsSendOnlyTheirParticlesAndBadShapesChangeNothing) {
   refused({{"type", "polygon"}, {"points", {{0.1, 0.1}, {0.9, 0.11}, {0.1, 0.12}}}}, "holds no whole cell");
   refused({{"type", "ellipse"}, {"radii", {0.3, 0.2}}, {"radius", 0.1}}, "shape.radius: only a disc");
   refused({{"type", "rectangle"}, {"radius", 0.1}}, "shape.radius: a rectangle (the whole lattice) has none");
-  refused({{"type", "polygon"},
-           {"points",
-            {{0.1, 0.1},
-             {0.9, 0.1},
-             {0.9, 0.4},
-             {0.52, 0.4},
-             {0.52, 0.6},
-             {0.9, 0.6},
-             {0.9, 0.9},
-             {0.1, 0.9},
-             {0.1, 0.6},
-             {0.48, 0.6},
-             {0.48, 0.4},
-             {0.1, 0.4}}}},
-          "more than one piece");
+  json necked = json::array();
+  for (const Eigen::Vector2d& p : test::necked_outline()) necked.push_back({p.x(), p.y()});
+  refused({{"type", "polygon"}, {"points", necked}}, "more than one piece");
   EXPECT_TRUE(world->take_topology_changes().changed.empty());
   // The schema refuses what is not an outline at all.
   EXPECT_TRUE(

@@ -361,21 +361,8 @@ TEST(Shapes, BadOutlinesAreRefusedByField) {
             std::string::npos);
   // A sliver thinner than a cell keeps no whole cell (and so fewer than 3 particles).
   EXPECT_NE(reason(polygon({{0.1, 0.1}, {0.9, 0.12}, {0.1, 0.14}})).find("holds no whole cell"), std::string::npos);
-  // Two pieces: blocks joined by a neck 4 cm wide, thinner than the 6.25 cm cells.
-  EXPECT_NE(reason(polygon({{0.1, 0.1},
-                            {0.9, 0.1},
-                            {0.9, 0.4},
-                            {0.52, 0.4},
-                            {0.52, 0.6},
-                            {0.9, 0.6},
-                            {0.9, 0.9},
-                            {0.1, 0.9},
-                            {0.1, 0.6},
-                            {0.48, 0.6},
-                            {0.48, 0.4},
-                            {0.1, 0.4}}))
-                .find("more than one piece"),
-            std::string::npos);
+  // Two pieces.
+  EXPECT_NE(reason(polygon(test::necked_outline())).find("more than one piece"), std::string::npos);
   // A concave outline of one piece is a cloth.
   EXPECT_EQ(
       reason(polygon({{0.1, 0.1}, {0.9, 0.1}, {0.9, 0.4}, {0.6, 0.4}, {0.6, 0.6}, {0.9, 0.6}, {0.9, 0.9}, {0.1, 0.9}})),

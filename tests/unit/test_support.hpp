@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 #include "drape/core/scenes.hpp"
 #include "drape/core/simulation.hpp"
@@ -39,6 +40,14 @@ struct Golden {
 // Runs `frames` frames of `frame` seconds.
 inline void run_frames(Simulation& sim, int frames, double frame) {
   for (int f = 0; f < frames; ++f) sim.advance(frame);
+}
+
+// Corners (m, in a 1 m lattice's plane) of two blocks joined by a neck 4 cm wide, thinner than the
+// cells of a lattice of at most 16 cells across (6.25 cm or more): an outline that keeps its cells
+// in two pieces.
+inline std::vector<Eigen::Vector2d> necked_outline() {
+  return {{0.1, 0.1}, {0.9, 0.1}, {0.9, 0.4}, {0.52, 0.4}, {0.52, 0.6}, {0.9, 0.6},
+          {0.9, 0.9}, {0.1, 0.9}, {0.1, 0.6}, {0.48, 0.6}, {0.48, 0.4}, {0.1, 0.4}};
 }
 
 // A flat nx x ny lattice of width x height (m) in the xy plane from the origin, without gravity.

@@ -238,7 +238,137 @@ std::vector<Character> materials_at(double t) {
   return out;
 }
 
-}  // namespace
+// The cantilever test of every preset along u and v (quick: along u) at each resolution.
+void cantilever_tests(const BenchOptions& o, SuiteResult& result) {
+  const std::vector<std::string> presets = fabric_preset_names();
+  const std::vector<int> cells = o.quick ? std::vector<int>{16, 32} : std::vector<int>{32, 64, 128};
+  Table strips("fabric_cantilever",
+               "fabric: cantilever bending test (ASTM D1388), 2.5 cm strips cut along u and v, n cells along the "
+               "overhang; the overhang at 41.5 degrees is 2 c, and B recovered = rho g c^3",
+               {{"preset"},
+                {"strip"},
+                {"cells"},
+                {"overhang_cm", 4},
+                {"angle_deg", 3},
+                {"bending_length_cm", 4},
+                {"B_specified_uNm", 4},
+                {"B_recovered_uNm", 4},
+                {"error_percent", 3}});
+  Plot rigidity("fabric_cantilever", "fabric: cantilever, recovered over specified bending rigidity",
+                "cells along the overhang", "B recovered / B specified");
+  rigidity.log_y = false;
+  double worst = 0.0;
+  std::string worst_case;
+  for (const std::string& name : presets) {
+    for (const bool along_v : o.quick ? std::vector<bool>{false} : std::vector<bool>{false, true}) {
+      const Fabric f = along_v ? turned(*fabric_preset(name)) : *fabric_preset(name);
+      Series series(name + (along_v ? " v" : " u"));
+      double ratio = 1.0;  // where the search for the overhang starts, over 2 c
+      for (int n : cells) {
+        progress(o, "fabric: cantilever %s along %s, %d cells", name.c_str(), along_v ? "v" : "u", n);
+        const Cantilever c = cantilever(f, n, ratio, nullptr);  // a strip of at most 9 x 130: one thread
+        // The error is of first order in the spacing: at twice the cells, about half as far from 1.
+        const double found = c.overhang / (2.0 * std::cbrt(f.bending_u / (f.density * kGravity)));
+        ratio = 1.0 - 0.5 * (1.0 - found);
+        const double error = c.rigidity / f.bending_u - 1.0;
+        strips.add({name, std::string(along_v ? "v" : "u"), static_cast<long>(n), 100.0 * c.overhang,
+                    c.angle * 180.0 / kPi, 50.0 * c.overhang, 1e6 * f.bending_u, 1e6 * c.rigidity, 100.0 * error});
+        series.x.push_back(n);
+        series.y.push_back(c.rigidity / f.bending_u);
+        const std::string key = name + (along_v ? " v " : " u ") + std::to_string(n);
+        result.figures["cantilever_error_percent"][key] = 100.0 * error;
+        if (c.diverged || !(std::abs(error) <= worst)) {
+          worst = c.diverged ? INFINITY : std::abs(error);
+          worst_case = key + (c.diverged ? " (diverged)" : "");
+        }
+      }
+      rigidity.series.push_back(std::move(series));
+    }
+  }
+  // Quick runs take 16 and 32 cells; at 16 the first-order error (README) is about twice the 7 %
+  // of 32 cells, hence their looser tolerance.
+  result.check(std::string("cantilever: recovered B within ") + (o.quick ? "25" : "10") +
+                   " % of the specified, every preset, direction and resolution",
+               worst <= (o.quick ? kQuickRigidityTolerance : kRigidityTolerance),
+               "worst " + format_number(100.0 * worst, 3) + " % (" + worst_case + ")");
+  result.tables.push_back(std::move(strips));
+  result.plots.push_back(std::move(rigidity));
+}
+
+// How far the rest shapes of each preset (quick: canvas and knit) at successive resolutions lie
+// apart, hanging and (full runs, the drape-test fabrics) on a sphere.
+void resolution_tests(const BenchOptions& o, Executor* executor, SuiteResult& result) {
+  const std::vector<std::string> presets = fabric_preset_names();
+  const std::vector<int> sizes = o.quick ? std::vector<int>{16, 32, 64} : std::vector<int>{32, 64, 128};
+  const std::vector<std::string> rest_presets = o.quick ? std::vector<std::string>{"canvas", "knit"} : presets;
+  Table shapes("fabric_resolution",
+               "fabric: a 1 m square at rest (4 s, damped) hanging from its top corners and draped on a 0.3 m "
+               "sphere: largest distance between the shapes at two resolutions, at common material points",
+               {{"preset"}, {"scene"}, {"coarse"}, {"fine"}, {"distance_mm", 3}});
+  bool converging = true, within = true;
+  std::string detail, hanging_detail;
+  for (const std::string& name : rest_presets) {
+    const Fabric f = *fabric_preset(name);
+    // The sphere drape (with self-contact) only for the drape-test fabrics of a full run.
+    const bool drapes = !o.quick && (name == "canvas" || name == "silk" || name == "cotton" || name == "polyester");
+    for (const bool on_sphere : drapes ? std::vector<bool>{false, true} : std::vector<bool>{false}) {
+      const char* scene = on_sphere ? "sphere" : "hanging";
+      std::vector<Rest> rests;
+      for (int n : sizes) {
+        progress(o, "fabric: %s %s at %d x %d", name.c_str(), scene, n, n);
+        rests.push_back(settle(f, n, on_sphere, executor));
+      }
+      std::vector<double> distances;
+      for (std::size_t k = 0; k + 1 < rests.size(); ++k) {
+        const double d = shape_distance(rests[k], rests[k + 1]);
+        distances.push_back(d);
+        shapes.add({name, std::string(scene), static_cast<long>(sizes[k]), static_cast<long>(sizes[k + 1]), 1e3 * d});
+        result.figures["resolution_distance_mm"][name + " " + scene + " " + std::to_string(sizes[k]) + "-" +
+                                                 std::to_string(sizes[k + 1])] = 1e3 * d;
+      }
+      bool diverged = false;
+      for (const Rest& r : rests) diverged = diverged || r.diverged;
+      const double last = distances.back();
+      if (!on_sphere) {
+        converging = converging && !diverged && (last <= distances.front() || last <= kSettledShape);
+        hanging_detail +=
+            name + " " + format_number(1e3 * distances.front(), 3) + " -> " + format_number(1e3 * last, 3) + " mm; ";
+      }
+      if (!o.quick) within = within && !diverged && last <= kShapeTolerance;
+      detail += name + " " + scene + " " + format_number(1e3 * last, 3) + " mm; ";
+    }
+  }
+  result.check(
+      "resolution: hanging shapes converge (the finest pair no farther apart than the coarsest, or within "
+      "1 mm)",
+      converging, hanging_detail);
+  if (!o.quick)
+    result.check(
+        "resolution: 64^2 and 128^2 shapes within 1 cm, every preset (hanging) and canvas, silk, "
+        "cotton, polyester (on the sphere)",
+        within, detail);
+  result.tables.push_back(std::move(shapes));
+}
+
+// The seed's characters in the materials scene at 3 s.
+void materials_tests(const BenchOptions& o, SuiteResult& result) {
+  progress(o, "fabric: the materials scene to 3 s");
+  Table characters("fabric_materials",
+                   "fabric: the materials scene at t = 3 s: the four characters' lowest points and the folds of "
+                   "their free edges",
+                   {{"cloth"}, {"lowest_point_m", 3}, {"free_edge_spread_mm", 3}, {"free_edge_folds"}});
+  double low = INFINITY, high = -INFINITY;
+  for (const Character& c : materials_at(3.0)) {
+    characters.add({c.name, c.lowest, 1e3 * c.spread, static_cast<long>(c.folds)});
+    low = std::min(low, c.lowest);
+    high = std::max(high, c.lowest);
+    result.figures["materials_lowest_point_m"][c.name] = c.lowest;
+    result.figures["materials_free_edge_folds"][c.name] = c.folds;
+  }
+  result.check("materials: the four characters' lowest points at 3 s spread over at least 5 cm",
+               high - low >= kCharacterSpread, format_number(100.0 * (high - low), 3) + " cm");
+  result.tables.push_back(std::move(characters));
+}
 
 // The drape test of every preset (quick: canvas and silk) at each resolution: the table, one
 // plot of outlines per preset, and the checks.
@@ -325,144 +455,18 @@ void drape_tests(const BenchOptions& o, Executor* executor, SuiteResult& result)
   result.tables.push_back(std::move(table));
 }
 
+}  // namespace
+
 SuiteResult fabric_suite(const BenchOptions& o) {
   SuiteResult result;
   ThreadPool pool(2);
-  const std::vector<std::string> presets = fabric_preset_names();
   const auto runs = [&](const char* test) {
     return o.tests.empty() || std::find(o.tests.begin(), o.tests.end(), test) != o.tests.end();
   };
-
-  // --- cantilever ---
-  if (runs("cantilever")) {
-    const std::vector<int> cells = o.quick ? std::vector<int>{16, 32} : std::vector<int>{32, 64, 128};
-    Table strips("fabric_cantilever",
-                 "fabric: cantilever bending test (ASTM D1388), 2.5 cm strips cut along u and v, n cells along the "
-                 "overhang; the overhang at 41.5 degrees is 2 c, and B recovered = rho g c^3",
-                 {{"preset"},
-                  {"strip"},
-                  {"cells"},
-                  {"overhang_cm", 4},
-                  {"angle_deg", 3},
-                  {"bending_length_cm", 4},
-                  {"B_specified_uNm", 4},
-                  {"B_recovered_uNm", 4},
-                  {"error_percent", 3}});
-    Plot rigidity("fabric_cantilever", "fabric: cantilever, recovered over specified bending rigidity",
-                  "cells along the overhang", "B recovered / B specified");
-    rigidity.log_y = false;
-    double worst = 0.0;
-    std::string worst_case;
-    for (const std::string& name : presets) {
-      for (const bool along_v : o.quick ? std::vector<bool>{false} : std::vector<bool>{false, true}) {
-        const Fabric f = along_v ? turned(*fabric_preset(name)) : *fabric_preset(name);
-        Series series(name + (along_v ? " v" : " u"));
-        double ratio = 1.0;  // where the search for the overhang starts, over 2 c
-        for (int n : cells) {
-          progress(o, "fabric: cantilever %s along %s, %d cells", name.c_str(), along_v ? "v" : "u", n);
-          const Cantilever c = cantilever(f, n, ratio, nullptr);  // a strip of at most 9 x 130: one thread
-          // The error is of first order in the spacing: at twice the cells, about half as far from 1.
-          const double found = c.overhang / (2.0 * std::cbrt(f.bending_u / (f.density * kGravity)));
-          ratio = 1.0 - 0.5 * (1.0 - found);
-          const double error = c.rigidity / f.bending_u - 1.0;
-          strips.add({name, std::string(along_v ? "v" : "u"), static_cast<long>(n), 100.0 * c.overhang,
-                      c.angle * 180.0 / kPi, 50.0 * c.overhang, 1e6 * f.bending_u, 1e6 * c.rigidity, 100.0 * error});
-          series.x.push_back(n);
-          series.y.push_back(c.rigidity / f.bending_u);
-          const std::string key = name + (along_v ? " v " : " u ") + std::to_string(n);
-          result.figures["cantilever_error_percent"][key] = 100.0 * error;
-          if (c.diverged || !(std::abs(error) <= worst)) {
-            worst = c.diverged ? INFINITY : std::abs(error);
-            worst_case = key + (c.diverged ? " (diverged)" : "");
-          }
-        }
-        rigidity.series.push_back(std::move(series));
-      }
-    }
-    // Quick runs stop at 32 cells, where the first-order boundary error (README) is about 10 %.
-    result.check(std::string("cantilever: recovered B within ") + (o.quick ? "25" : "10") +
-                     " % of the specified, every preset, direction and resolution",
-                 worst <= (o.quick ? kQuickRigidityTolerance : kRigidityTolerance),
-                 "worst " + format_number(100.0 * worst, 3) + " % (" + worst_case + ")");
-    result.tables.push_back(std::move(strips));
-    result.plots.push_back(std::move(rigidity));
-  }
-
-  // --- resolution independence ---
-  if (runs("resolution")) {
-    const std::vector<int> sizes = o.quick ? std::vector<int>{16, 32, 64} : std::vector<int>{32, 64, 128};
-    const std::vector<std::string> rest_presets = o.quick ? std::vector<std::string>{"canvas", "knit"} : presets;
-    Table shapes("fabric_resolution",
-                 "fabric: a 1 m square at rest (4 s, damped) hanging from its top corners and draped on a 0.3 m "
-                 "sphere: largest distance between the shapes at two resolutions, at common material points",
-                 {{"preset"}, {"scene"}, {"coarse"}, {"fine"}, {"distance_mm", 3}});
-    bool converging = true, within = true;
-    std::string detail, hanging_detail;
-    for (const std::string& name : rest_presets) {
-      const Fabric f = *fabric_preset(name);
-      // The sphere drape (with self-contact) only for the drape-test fabrics of a full run.
-      const bool drapes = !o.quick && (name == "canvas" || name == "silk" || name == "cotton" || name == "polyester");
-      for (const bool on_sphere : drapes ? std::vector<bool>{false, true} : std::vector<bool>{false}) {
-        const char* scene = on_sphere ? "sphere" : "hanging";
-        std::vector<Rest> rests;
-        for (int n : sizes) {
-          progress(o, "fabric: %s %s at %d x %d", name.c_str(), scene, n, n);
-          rests.push_back(settle(f, n, on_sphere, &pool));
-        }
-        std::vector<double> distances;
-        for (std::size_t k = 0; k + 1 < rests.size(); ++k) {
-          const double d = shape_distance(rests[k], rests[k + 1]);
-          distances.push_back(d);
-          shapes.add({name, std::string(scene), static_cast<long>(sizes[k]), static_cast<long>(sizes[k + 1]), 1e3 * d});
-          result.figures["resolution_distance_mm"][name + " " + scene + " " + std::to_string(sizes[k]) + "-" +
-                                                   std::to_string(sizes[k + 1])] = 1e3 * d;
-        }
-        bool diverged = false;
-        for (const Rest& r : rests) diverged = diverged || r.diverged;
-        const double last = distances.back();
-        if (!on_sphere) {
-          converging = converging && !diverged && (last <= distances.front() || last <= kSettledShape);
-          hanging_detail +=
-              name + " " + format_number(1e3 * distances.front(), 3) + " -> " + format_number(1e3 * last, 3) + " mm; ";
-        }
-        if (!o.quick) within = within && !diverged && last <= kShapeTolerance;
-        detail += name + " " + scene + " " + format_number(1e3 * last, 3) + " mm; ";
-      }
-    }
-    result.check(
-        "resolution: hanging shapes converge (the finest pair no farther apart than the coarsest, or within "
-        "1 mm)",
-        converging, hanging_detail);
-    if (!o.quick)
-      result.check(
-          "resolution: 64^2 and 128^2 shapes within 1 cm, every preset (hanging) and canvas, silk, "
-          "cotton, polyester (on the sphere)",
-          within, detail);
-    result.tables.push_back(std::move(shapes));
-  }
-
-  // --- the drape coefficient ---
+  if (runs("cantilever")) cantilever_tests(o, result);
+  if (runs("resolution")) resolution_tests(o, &pool, result);
   if (runs("drape")) drape_tests(o, &pool, result);
-
-  // --- the seed's characters ---
-  if (runs("materials")) {
-    progress(o, "fabric: the materials scene to 3 s");
-    Table characters("fabric_materials",
-                     "fabric: the materials scene at t = 3 s: the four characters' lowest points and the folds of "
-                     "their free edges",
-                     {{"cloth"}, {"lowest_point_m", 3}, {"free_edge_spread_mm", 3}, {"free_edge_folds"}});
-    double low = INFINITY, high = -INFINITY;
-    for (const Character& c : materials_at(3.0)) {
-      characters.add({c.name, c.lowest, 1e3 * c.spread, static_cast<long>(c.folds)});
-      low = std::min(low, c.lowest);
-      high = std::max(high, c.lowest);
-      result.figures["materials_lowest_point_m"][c.name] = c.lowest;
-      result.figures["materials_free_edge_folds"][c.name] = c.folds;
-    }
-    result.check("materials: the four characters' lowest points at 3 s spread over at least 5 cm",
-                 high - low >= kCharacterSpread, format_number(100.0 * (high - low), 3) + " cm");
-    result.tables.push_back(std::move(characters));
-  }
+  if (runs("materials")) materials_tests(o, result);
   return result;
 }
 

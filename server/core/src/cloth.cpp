@@ -212,7 +212,7 @@ void apply_fabric(ClothModel& m, const ClothSpec& spec) {
 }
 }  // namespace
 
-ClothModel make_cloth_model(const ClothSpec& unresolved) {
+ClothModel make_cloth_mechanics(const ClothSpec& unresolved) {
   const ClothSpec spec = resolve_lattice(unresolved);
   ClothModel m;
   m.nx = spec.nx;
@@ -236,17 +236,21 @@ ClothModel make_cloth_model(const ClothSpec& unresolved) {
   m.forces = spec.forces;
   m.thickness = spec.thickness ? *spec.thickness : kThicknessPerSpacing * smallest_spacing(spec);
   m.self_collision = spec.self_collision;
-  if (spec.shape) m.cut = detail::cut_lattice(*spec.shape, m.nx, m.ny, m.cell_u, m.cell_v);
   m.lumped = spec.fabric.has_value();
+  return m;
+}
+
+ClothModel make_cloth_model(const ClothSpec& spec) {
+  ClothModel m = make_cloth_mechanics(spec);
+  if (spec.shape) m.cut = detail::cut_lattice(*spec.shape, m.nx, m.ny, m.cell_u, m.cell_v);
   if (m.cut || m.lumped) m.weights = detail::lattice_weights(m.cut.get(), m.nx, m.ny, m.lumped);
   return m;
 }
 
 Field3 initial_positions(const ClothSpec& unresolved) {
-  ClothSpec spec = resolve_lattice(unresolved);
-  spec.shape.reset();  // every lattice particle has a place, present or not; only the spacings are needed
+  const ClothSpec spec = resolve_lattice(unresolved);
   const auto [u, v] = plane_axes(spec);
-  const ClothModel m = make_cloth_model(spec);
+  const ClothModel m = make_cloth_mechanics(spec);  // every lattice particle has a place, present or not
   Field3 x(static_cast<Eigen::Index>(spec.nx) * spec.ny, 3);
   for (int j = 0; j < spec.ny; ++j) {
     for (int i = 0; i < spec.nx; ++i) {

@@ -196,9 +196,7 @@ void Simulation::set_mechanics(ClothId id, const ClothSpec& spec) {
   kept.particle_mass = spec.particle_mass;
   kept.areal_density = spec.areal_density;
   assert(validate(kept).empty());
-  ClothSpec uncut = kept;  // the springs, bending and mass do not depend on the cut, which is kept
-  uncut.shape.reset();
-  const ClothModel rebuilt = make_cloth_model(uncut);
+  const ClothModel rebuilt = make_cloth_mechanics(kept);  // the cut is kept
   ClothModel& model = e.data.model;
   model.springs = rebuilt.springs;
   model.bending = rebuilt.bending;
@@ -231,9 +229,7 @@ void Simulation::set_surface(ClothId id, std::optional<double> thickness, bool s
   ClothEntry& e = m_world->cloth(id);
   e.data.spec.thickness = thickness;
   e.data.spec.self_collision = self_collision;
-  ClothSpec uncut = e.data.spec;  // the thickness does not depend on the cut, which is kept
-  uncut.shape.reset();
-  const ClothModel surface = make_cloth_model(uncut);
+  const ClothModel surface = make_cloth_mechanics(e.data.spec);
   e.data.model.thickness = surface.thickness;
   e.data.model.self_collision = self_collision;
   World::wake(e);

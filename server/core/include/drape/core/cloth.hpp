@@ -220,6 +220,11 @@ struct ClothModel {
 
 ClothModel make_cloth_model(const ClothSpec& spec);
 
+// The model without its cut and weights (cut and weights null; lumped set): the lattice, springs,
+// bending, mass, forces and surface, for callers that need only those, without building the
+// per-particle arrays of make_cloth_model.
+ClothModel make_cloth_mechanics(const ClothSpec& spec);
+
 // Replaces the stiffness and damping of each family from a material.
 void apply_material(ClothModel& model, const Material& material);
 
