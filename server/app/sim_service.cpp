@@ -157,6 +157,7 @@ void SimService::run() {
     m_window.sim_time += 1.0 / m_options.rate;
     m_window.step_seconds += std::chrono::duration<double>(end - begin).count();
     m_window.max_substeps = std::max(m_window.max_substeps, m_world.last_report().substeps);
+    note_newton_work();
     publish_frame();
     record_frame(true);
     if (!diverged.empty()) report_divergence(diverged);
@@ -214,6 +215,16 @@ void SimService::publish_world(std::uint32_t shown_at) {
   update.topologies = std::move(topology.changed);
   update.removed = std::move(topology.removed);
   m_output.world_changed(std::move(update));
+}
+
+void SimService::note_newton_work() {
+  const WorkCounters& now = m_world.simulation().counters();
+  // A world loaded since the last frame counts from zero again.
+  const auto since = [](auto current, auto last) { return current >= last ? current - last : current; };
+  m_window.newton_iterations += since(now.newton_iterations, m_last_counters.newton_iterations);
+  m_window.newton_failures += since(now.newton_failures, m_last_counters.newton_failures);
+  m_window.linear_seconds += since(now.linear_seconds, m_last_counters.linear_seconds);
+  m_last_counters = now;
 }
 
 void SimService::publish_frame() {
@@ -313,6 +324,10 @@ void SimService::publish_stats(Clock::time_point now) {
              {"realtime_factor", wall > 0 ? m_window.sim_time / wall : 0.0},
              {"step_ms", frames > 0 ? 1e3 * m_window.step_seconds / frames : 0.0},
              {"substeps", m_window.max_substeps},
+             {"newton",
+              {{"iterations", frames > 0 ? static_cast<double>(m_window.newton_iterations) / frames : 0.0},
+               {"failures", m_window.newton_failures},
+               {"solve_ms", frames > 0 ? 1e3 * m_window.linear_seconds / frames : 0.0}}},
              {"overruns", m_overruns},
              {"particles", m_world.present_particle_count()},
              {"clients", audience.clients},

@@ -56,6 +56,8 @@ class SimService : public net::CommandSink {
   bool apply_queued();                         // true if the world changed; sends the new state, then the replies
   void publish_world(std::uint32_t shown_at);  // index of the first frame showing this state
   void publish_frame();
+  // Adds the implicit methods' Newton work of the frame just advanced to the window.
+  void note_newton_work();
   void record_frame(bool advanced);
   void publish_stats(Clock::time_point now);
   void report_divergence(const std::vector<DivergenceReport>& reports);
@@ -86,7 +88,11 @@ class SimService : public net::CommandSink {
     double sim_time = 0.0;
     double step_seconds = 0.0;
     int max_substeps = 0;
+    std::uint64_t newton_iterations = 0;  // implicit methods, over the window's frames
+    std::uint64_t newton_failures = 0;
+    double linear_seconds = 0.0;
   } m_window;
+  WorkCounters m_last_counters;  // the simulation's counters after the last frame
 };
 
 }  // namespace drape

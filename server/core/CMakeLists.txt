@@ -5,10 +5,14 @@ add_library(drape_core
   src/cloth_contact.cpp
   src/contact_pairs.cpp
   src/contact_geometry.cpp
+  src/discrete_gradient.cpp
   src/forces.cpp
   src/frame.cpp
   src/health.cpp
+  src/implicit.cpp
   src/integrator.cpp
+  src/jacobian.cpp
+  src/lattice_system.cpp
   src/material.cpp
   src/obstacle.cpp
   src/patch_tree.cpp

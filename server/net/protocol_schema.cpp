@@ -312,7 +312,12 @@ std::vector<Field> integrator_fields() {
           substeps,
           number("safety", "", "fraction of the stable-step estimate used with auto_dt", 0, 1, true, "0.8"),
           number("tolerance", "m", "dopri5: error allowed per step", 1e-12, 1e-1, false, "1e-6"),
-          integer("max_substeps", "cap on steps per frame", 1, 1e6, "100000")};
+          integer("max_substeps", "cap on steps per frame", 1, 1e6, "100000"),
+          number("newton_tolerance", "m",
+                 "implicit methods: largest position defect of a particle at which Newton's iteration stops", 1e-12,
+                 1e-1, false, "1e-6"),
+          integer("newton_iterations", "implicit methods: Newton iterations before a step is retried in halves", 1,
+                  1000, "20")};
 }
 
 const ObjectDef& integrator_fields_def() {

@@ -269,6 +269,8 @@ void apply_integrator(const json& fields, Stepping& stepping) {
   read(fields, "safety", stepping.safety);
   read(fields, "tolerance", stepping.tolerance);
   read(fields, "max_substeps", stepping.max_substeps);
+  read(fields, "newton_tolerance", stepping.newton_tolerance);
+  read(fields, "newton_iterations", stepping.newton_iterations);
 }
 
 void apply_obstacle_fields(const json& fields, Obstacle& obstacle) {
@@ -419,7 +421,9 @@ json integrator_json(const Stepping& s) {
           {"substeps", s.substeps > 0 ? json(s.substeps) : json("auto")},
           {"safety", s.safety},
           {"tolerance", s.tolerance},
-          {"max_substeps", s.max_substeps}};
+          {"max_substeps", s.max_substeps},
+          {"newton_tolerance", s.newton_tolerance},
+          {"newton_iterations", s.newton_iterations}};
 }
 
 std::string topology_message(ClothId id, const ClothModel& m) {

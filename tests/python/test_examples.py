@@ -71,11 +71,17 @@ class Examples(unittest.TestCase):
     def test_integrator_switch_reports_every_method(self):
         out = run("integrator_switch.py", "--url", self.server.url, "--frames", "12", cwd=self.dir)
         rows = {line.split()[0]: line.split() for line in out.splitlines()[1:]}
-        self.assertEqual(list(rows), ["explicit_euler", "symplectic_euler", "velocity_verlet", "rk4", "dopri5"])
+        self.assertEqual(list(rows), ["explicit_euler", "symplectic_euler", "velocity_verlet", "rk4", "dopri5",
+                                      "backward_euler", "bdf2", "implicit_midpoint"])
         self.assertEqual(rows["explicit_euler"][-1], "diverged")  # unstable for undamped springs, as documented
         self.assertEqual(float(rows["rk4"][5]), 0.0)  # rk4 against itself
         self.assertLess(float(rows["dopri5"][5]), 1e-4)
         self.assertLess(float(rows["velocity_verlet"][5]), float(rows["symplectic_euler"][5]))
+        for method in ("backward_euler", "bdf2", "implicit_midpoint"):
+            self.assertEqual(len(rows[method]), 6, method)  # no divergence
+        # Backward Euler damps the swing: it loses more energy than the second-order methods.
+        self.assertLess(float(rows["backward_euler"][4]), float(rows["bdf2"][4]))
+        self.assertLess(float(rows["backward_euler"][4]), float(rows["implicit_midpoint"][4]))
 
     def test_parallel_sweep_collects_every_job(self):
         run("parallel_sweep.py", "--drape", DRAPE, "--stiffness", "500,2000", "--mass", "0.001,0.002", "--seconds",

@@ -10,6 +10,7 @@ add_executable(drape_core_tests
   test_energy.cpp
   test_fabric.cpp
   test_health.cpp
+  test_implicit.cpp
   test_intersections.cpp
   test_measure.cpp
   test_patch_tree.cpp

@@ -32,10 +32,13 @@ struct Oscillator {
     stepping.method = method;
     stepping.dt = dt;
     stepping.tolerance = tolerance;
+    stepping.newton_tolerance =
+        1e-13;  // the implicit methods' iteration: one update each step, the spring being linear
     sim.set_stepping(stepping);
   }
   double offset() const { return sim.positions(id)(1, 0) - kRest; }  // x - L0, m
   double speed() const { return sim.velocities(id)(1, 0); }          // x', m/s
+  double amplitude() const { return std::hypot(offset(), speed() / kOmega); }
 };
 
 // x(t) - L0 for a start at rest from x - L0 = A.
@@ -111,6 +114,45 @@ TEST(AnalyticSpring, Dopri5MeetsItsTolerance) {
   // A looser tolerance takes fewer steps for a larger error.
   EXPECT_LT(loose.sim.counters().steps, o.sim.counters().steps);
   EXPECT_GT(loose_error, tight_error);
+}
+
+TEST(AnalyticSpring, BackwardEulerDampsExactlyAsTheory) {
+  // Each step multiplies the amplitude sqrt(x^2 + (v / w)^2) by 1 / sqrt(1 + (w h)^2).
+  Oscillator o(Method::backward_euler, 0.0, kStep);
+  const int steps = 1000;
+  o.sim.advance(steps * kStep);
+  ASSERT_EQ(o.sim.counters().steps, static_cast<std::uint64_t>(steps));
+  const double expected = kAmplitude * std::pow(1.0 + kOmega * kOmega * kStep * kStep, -steps / 2.0);
+  EXPECT_NEAR(o.amplitude() / expected, 1.0, 1e-8);
+  EXPECT_EQ(o.sim.counters().newton_iterations, o.sim.counters().steps);  // linear: one each
+}
+
+TEST(AnalyticSpring, MidpointKeepsTheAmplitudeAndErrsInPhaseAtSecondOrder) {
+  // |R| = 1 exactly; the phase error per step is (w h)^3 / 12: after w T = 50 rad,
+  // (w h)^2 / 12 * 50 = 0.0104 rad, an error of about 0.0104 A.
+  Oscillator o(Method::implicit_midpoint, 0.0, kStep);
+  const double error = max_error(o, 0.0);
+  EXPECT_NEAR(o.amplitude() / kAmplitude, 1.0, 1e-9);
+  EXPECT_LT(error, 0.012 * kAmplitude);
+  EXPECT_GT(error, 0.008 * kAmplitude);
+}
+
+TEST(AnalyticSpring, Bdf2FollowsTheSolutionAtSecondOrder) {
+  // BDF2's error constant is 2/9: after w T = 50 rad its phase lags by about
+  // 2/9 (w h)^2 w T = 0.028 rad, an error of about 0.028 A; it damps by O((w h)^4) per step.
+  Oscillator o(Method::bdf2, 0.0, kStep);
+  const double error = max_error(o, 0.0);
+  EXPECT_LT(error, 0.04 * kAmplitude);
+  EXPECT_GT(error, 0.01 * kAmplitude);
+  EXPECT_GT(o.amplitude() / kAmplitude, 0.99);
+}
+
+TEST(AnalyticSpring, SecondOrderMethodsFollowTheDampedSolution) {
+  const double zeta = 0.05;
+  for (Method method : {Method::bdf2, Method::implicit_midpoint}) {
+    Oscillator o(method, zeta * 2.0 * std::sqrt(kStiffness * kMass), kStep);
+    EXPECT_LT(max_error(o, zeta), 0.04 * kAmplitude) << method_name(method);
+  }
 }
 
 TEST(AnalyticSpring, PinnedParticleNeverMoves) {

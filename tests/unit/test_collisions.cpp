@@ -21,7 +21,7 @@ double deepest(const Simulation& sim, ClothId id, const Obstacle& o) {
 
 // Drops a horizontal 24 x 24 cloth from y = 0.6 m onto an obstacle below it and checks every
 // frame that no particle is inside. Returns the lowest particle height at the end.
-double drop_onto(const Obstacle& obstacle) {
+double drop_onto(const Obstacle& obstacle, Method method = Method::rk4) {
   Simulation sim;
   ClothSpec spec = scenes::swinging_cloth(24, 800.0, 1e-3, 0.05);
   spec.pins = PinPreset::none;
@@ -29,7 +29,9 @@ double drop_onto(const Obstacle& obstacle) {
   const ClothId id = sim.add_cloth(spec);
   sim.add_obstacle(obstacle);
   Stepping stepping;
+  stepping.method = method;
   stepping.auto_dt = true;
+  if (is_implicit(method)) stepping.dt = 1.0 / 120.0;  // two steps per frame: no stability limit
   sim.set_stepping(stepping);
   double worst = 0.0;
   for (int frame = 0; frame < 90; ++frame) {
@@ -37,7 +39,7 @@ double drop_onto(const Obstacle& obstacle) {
     worst = std::max(worst, deepest(sim, id, obstacle));
   }
   EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
-  EXPECT_LT(worst, 1e-9) << obstacle_shape_name(obstacle.shape);
+  EXPECT_LT(worst, 1e-9) << obstacle_shape_name(obstacle.shape) << ", " << method_name(method);
   return sim.positions(id).col(1).minCoeff();
 }
 
@@ -109,6 +111,20 @@ TEST(Collisions, ClothDroppedOntoTheGroundLiesOnIt) {
   ground.shape = ObstacleShape::plane;
   ground.center = {0.0, 0.1, 0.0};
   EXPECT_NEAR(drop_onto(ground), 0.1, 1e-9);
+}
+
+// The implicit methods resolve contacts after each step as the explicit ones do.
+TEST(Collisions, ImplicitMethodsDropOntoASphereAndTheGround) {
+  Obstacle ball;
+  ball.shape = ObstacleShape::sphere;
+  ball.radius = 0.3;
+  Obstacle ground;
+  ground.shape = ObstacleShape::plane;
+  ground.center = {0.0, 0.1, 0.0};
+  for (Method method : {Method::backward_euler, Method::bdf2, Method::implicit_midpoint}) {
+    EXPECT_LT(drop_onto(ball, method), 0.2) << method_name(method);
+  }
+  EXPECT_NEAR(drop_onto(ground, Method::bdf2), 0.1, 1e-9);
 }
 
 // Two particles joined by a spring across the slope rest on a plane inclined by theta, with

@@ -24,6 +24,11 @@ constexpr double kHorizon = 0.2;  // s
 Field3 final_positions(Method method, double dt, double damping_ratio) {
   Simulation sim;
   const ClothId id = test::add_swinging_cloth(sim, 16, method, dt, damping_ratio);
+  if (is_implicit(method)) {  // Newton's iteration far below the differences measured
+    Stepping stepping = sim.stepping();
+    stepping.newton_tolerance = 1e-12;
+    sim.set_stepping(stepping);
+  }
   const int frames = 20;
   test::run_frames(sim, frames, kHorizon / frames);
   EXPECT_FALSE(sim.health(id).diverged) << method_name(method) << " at dt " << dt;
@@ -88,6 +93,33 @@ TEST(Convergence, ExplicitEulerIsFirstOrder) {
   // growth over 0.2 s stays below the smooth motion's error.
   const double p = observed_order(Method::explicit_euler, 4e-6, 3);
   EXPECT_NEAR(p, 1.0, 0.15);
+}
+
+// The implicit methods, at steps up to 20 times RK4's stable step. Backward Euler damps every
+// mode by exp(-omega^2 h t / 2): on the undamped cloth, the modes with omega^2 h T near 1 are
+// damped by very different amounts at h and h / 2, which lowers its observed order until
+// omega_max^2 h T << 1 (0.63 at 5e-4 s, 0.85 at 1.25e-4 s). With the springs damped at half of
+// critical, as stiff fabric is, those modes are gone physically and the first order shows. BDF2
+// and the midpoint rule show their second order undamped and damped.
+TEST(Convergence, ImplicitMethodsHaveTheirOrder) {
+  struct Case {
+    Method method;
+    double coarsest_dt;    // s
+    double damping_ratio;  // of every spring type
+    double order;          // expected
+    double band;
+  };
+  const Case cases[] = {
+      {Method::backward_euler, 5e-4, 0.5, 1.0, 0.15},
+      {Method::bdf2, 5e-4, 0.0, 2.0, 0.2},
+      {Method::bdf2, 5e-4, 0.1, 2.0, 0.2},
+      {Method::implicit_midpoint, 2e-3, 0.0, 2.0, 0.2},
+      {Method::implicit_midpoint, 2e-3, 0.1, 2.0, 0.2},
+  };
+  for (const Case& c : cases) {
+    EXPECT_NEAR(observed_order(c.method, c.coarsest_dt, 3, c.damping_ratio), c.order, c.band)
+        << method_name(c.method) << ", damping ratio " << c.damping_ratio;
+  }
 }
 
 }  // namespace

@@ -21,8 +21,8 @@ class ThreeBands final : public Executor {
 };
 
 // A busy scene: aerodynamic wind, a grab dragged around, a sphere and the ground with friction,
-// a parameter change in mid-run, two cloths.
-std::uint64_t run_scene(Method method, Executor* executor) {
+// a parameter change in mid-run, two cloths; steps of at most dt.
+std::uint64_t run_busy_scene(Method method, Executor* executor, double dt) {
   Simulation sim;
   sim.set_sleep(SleepSettings{false});
   // The sheet starts through the flag: contact between the two would hold them interlocked.
@@ -50,7 +50,7 @@ std::uint64_t run_scene(Method method, Executor* executor) {
   sim.add_obstacle(ground);
   Stepping stepping;
   stepping.method = method;
-  stepping.dt = 2.5e-4;
+  stepping.dt = dt;
   stepping.tolerance = 1e-5;
   sim.set_stepping(stepping);
   sim.set_executor(executor, 0);
@@ -92,7 +92,25 @@ void expect_golden_everywhere(Run run, const test::Golden (&goldens)[N]) {
   }
 }
 
+std::uint64_t run_scene(Method method, Executor* executor) { return run_busy_scene(method, executor, 2.5e-4); }
+
 TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) { expect_golden_everywhere(run_scene, kGolden); }
+
+// The implicit methods on the same scene at four steps per frame (where the explicit ones need
+// about 70).
+const test::Golden kImplicitGolden[] = {
+    {Method::backward_euler, 0xf6621074c18f4efeull},
+    {Method::bdf2, 0xc17ff72991e70682ull},
+    {Method::implicit_midpoint, 0x7c992d04bcebb717ull},
+};
+
+std::uint64_t run_implicit_scene(Method method, Executor* executor) {
+  return run_busy_scene(method, executor, 1.0 / 240.0);
+}
+
+TEST(Determinism, ImplicitGoldenHashIsIndependentOfThreadsAndBands) {
+  expect_golden_everywhere(run_implicit_scene, kImplicitGolden);
+}
 
 // Drops the cloth onto a sphere of radius 0.2 m at the origin for 30 frames with the method on
 // the executor; the hash of the end state.

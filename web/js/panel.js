@@ -7,7 +7,7 @@ import GUI from 'lil-gui';
 import { command } from './protocol.js';
 
 const MATERIALS = ['canvas', 'silk', 'knit', 'rubber'];
-const METHODS = ['explicit_euler', 'symplectic_euler', 'velocity_verlet', 'rk4', 'dopri5'];
+const METHODS = ['explicit_euler', 'symplectic_euler', 'velocity_verlet', 'rk4', 'dopri5', 'backward_euler', 'bdf2', 'implicit_midpoint'];
 const PIN_PRESETS = ['none', 'top_corners', 'top_edge', 'nail'];
 const WIND_MODELS = ['viscous', 'aerodynamic'];
 const DEG = Math.PI / 180;
@@ -31,7 +31,7 @@ export class Panel {
       mass: 0.001, gravity: -9.8, damping: 0, thickness_mm: 5, self_collision: true,
       contact_between: true, contact_static: 0.3, contact_kinetic: 0.25, spin: 0,
       wind: false, wind_model: 'viscous', wind_speed: 3, wind_azimuth: 90, wind_elevation: 0, wind_coefficient: 0.01,
-      method: 'rk4', dt: 1 / 600, auto_substeps: true, substeps: 10, tolerance: 1e-6,
+      method: 'rk4', dt: 1 / 600, auto_substeps: true, substeps: 10, tolerance: 1e-6, newton_tolerance: 1e-6, newton_iterations: 20,
       obstacle: -1, mode: 'translate',
       pause: () => this.send('pause'), resume: () => this.send('resume'), step: () => this.send('step', { frames: 1 }),
       reset: () => this.send('reset', this.clothField()),
@@ -102,6 +102,8 @@ export class Panel {
     integrator.add(p, 'auto_substeps').name('auto substeps').onChange(() => this.sendIntegrator());
     integrator.add(p, 'substeps', 1, 1000, 1).name('substeps').onFinishChange(() => this.sendIntegrator());
     integrator.add(p, 'tolerance', 1e-10, 1e-2).name('tolerance (m)').onFinishChange(() => this.sendIntegrator());
+    integrator.add(p, 'newton_tolerance', 1e-12, 1e-1).name('Newton tolerance (m)').onFinishChange(() => this.sendIntegrator());
+    integrator.add(p, 'newton_iterations', 1, 1000, 1).name('Newton iterations').onFinishChange(() => this.sendIntegrator());
 
     const run = gui.addFolder('Run');
     run.add(p, 'pause').name('pause');
@@ -163,7 +165,10 @@ export class Panel {
 
   sendIntegrator() {
     const p = this.params;
-    this.send('set_integrator', { method: p.method, dt: p.dt, substeps: p.auto_substeps ? 'auto' : Math.round(p.substeps), tolerance: p.tolerance });
+    this.send('set_integrator', {
+      method: p.method, dt: p.dt, substeps: p.auto_substeps ? 'auto' : Math.round(p.substeps), tolerance: p.tolerance,
+      newton_tolerance: p.newton_tolerance, newton_iterations: Math.round(p.newton_iterations),
+    });
   }
 
   /** A new state from the server: the panel shows it (leaving alone a field being edited). */
@@ -248,6 +253,8 @@ export class Panel {
       p.auto_substeps = s.substeps === 'auto';
       if (s.substeps !== 'auto') p.substeps = s.substeps;
       p.tolerance = s.tolerance;
+      p.newton_tolerance = s.newton_tolerance;
+      p.newton_iterations = s.newton_iterations;
       this.gui.controllersRecursive().forEach((controller) => controller.updateDisplay());
     }
   }

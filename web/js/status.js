@@ -32,7 +32,8 @@ export class Status {
     this.el('sim-fps').textContent = `${s.fps.toFixed(1)} fps${s.paused ? ' (paused)' : ''}, ${s.realtime_factor.toFixed(2)}× real time`;
     this.el('step-ms').textContent = `${s.step_ms.toFixed(2)} ms per frame`;
     this.el('substeps').textContent = cloth ? `${cloth.substeps} (dt ${cloth.dt.toExponential(2)} s)` : '–';
-    this.el('stable-dt').textContent = cloth ? `${cloth.stable_dt.toExponential(2)} s` : '–';
+    this.el('stable-dt').textContent = stableStepText(cloth);
+    this.el('newton').textContent = newtonText(s.newton);
     this.el('contact').textContent = contactText(s.cloths);
     this.el('particles').textContent = `${s.particles}`;
     this.el('viewers').textContent = `${s.clients}`;
@@ -52,6 +53,19 @@ export class Status {
     while (box.children.length > 4) box.removeChild(box.firstChild);
     setTimeout(() => div.remove(), MESSAGE_SECONDS[kind] * 1000);
   }
+}
+
+/** The stable-step estimate; the implicit methods have none (null: stable at every step). */
+export function stableStepText(cloth) {
+  if (!cloth) return '–';
+  return cloth.stable_dt === null ? 'none (implicit)' : `${cloth.stable_dt.toExponential(2)} s`;
+}
+
+/** The implicit methods' Newton work per frame (stats' `newton`); a dash for the explicit ones. */
+export function newtonText(newton) {
+  if (!newton || newton.iterations === 0) return '–';
+  const failed = newton.failures > 0 ? `, ${newton.failures} retried` : '';
+  return `${newton.iterations.toFixed(1)} iterations, ${newton.solve_ms.toFixed(2)} ms solve per frame${failed}`;
 }
 
 /** The last frame's contacts between cloth surfaces, all cloths together (stats' per-cloth `contact`). */

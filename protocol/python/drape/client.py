@@ -501,12 +501,17 @@ class Client:
         safety: Optional[float] = None,
         tolerance: Optional[float] = None,
         max_substeps: Optional[int] = None,
+        newton_tolerance: Optional[float] = None,
+        newton_iterations: Optional[int] = None,
     ):
         """Changes the time stepping of the whole world (omitted fields are kept).
 
-        method: explicit_euler, symplectic_euler, velocity_verlet, rk4, dopri5; dt: largest step,
-        s; auto_dt: cap steps at safety * stable_dt; substeps: steps per frame or ``"auto"``;
-        tolerance: dopri5's error per step, m; max_substeps: cap on steps per frame.
+        method: explicit_euler, symplectic_euler, velocity_verlet, rk4, dopri5, or the implicit
+        backward_euler, bdf2, implicit_midpoint; dt: largest step, s; auto_dt: cap steps at
+        safety * stable_dt (the implicit methods have no cap); substeps: steps per frame or
+        ``"auto"``; tolerance: dopri5's error per step, m; max_substeps: cap on steps per frame;
+        newton_tolerance: the implicit methods' largest position defect per particle, m;
+        newton_iterations: their Newton iterations before a step is retried in halves.
         """
         return await self.command(
             "set_integrator",
@@ -517,6 +522,8 @@ class Client:
             safety=safety,
             tolerance=tolerance,
             max_substeps=max_substeps,
+            newton_tolerance=newton_tolerance,
+            newton_iterations=newton_iterations,
         )
 
     async def set_cloth_contact(

@@ -19,7 +19,8 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import drape  # noqa: E402
 
-METHODS = ["explicit_euler", "symplectic_euler", "velocity_verlet", "rk4", "dopri5"]
+METHODS = ["explicit_euler", "symplectic_euler", "velocity_verlet", "rk4", "dopri5", "backward_euler", "bdf2",
+           "implicit_midpoint"]
 SCENE = {
     "name": "swing",
     "paused": True,

@@ -35,6 +35,9 @@ constexpr int kPhiTerms = 4;
 // phi(y), by Horner's rule (fitted for y in [0, kBuckledEnd]).
 inline double buckled_force_factor(double y) { return kPhi[0] + y * (kPhi[1] + y * (kPhi[2] + y * kPhi[3])); }
 
+// dphi/dy, by Horner's rule.
+inline double buckled_force_slope(double y) { return kPhi[1] + y * (2.0 * kPhi[2] + y * 3.0 * kPhi[3]); }
+
 // Phi(y) = integral of phi from 0 to y: the work of the buckled strip per B w / L0.
 inline double buckled_energy_factor(double y) {
   double sum = 0.0;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
 
 #include "world.hpp"
 
@@ -135,12 +136,37 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
       if (!alive[k]) continue;
       ClothEntry& e = *group[k];
       steer_pins(e, h);
-      detail::step_fixed(stepping.method, context(e), e.ws, e.data.x, e.data.v, h);
+      if (is_implicit(stepping.method)) {
+        if (!step_implicit(e, h, s * h)) {
+          alive[k] = 0;
+          continue;
+        }
+      } else {
+        detail::step_fixed(stepping.method, context(e), e.ws, e.data.x, e.data.v, h);
+      }
       move_pins(e.data, h);
       ++frames[k].steps;
     }
     finish_group_step(group, alive, h, (s + 1) * h, s + 1 == n, interval);
   }
+}
+
+// An implicit method's step of h, starting t_start into the frame; false (the cloth diverged,
+// its state as before the step) if its Newton iteration never converged or the state is not
+// finite.
+bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start) {
+  const detail::NewtonSettings newton{stepping.newton_tolerance, stepping.newton_iterations};
+  switch (detail::step_implicit(stepping.method, context(e), e.ws, e.data.x, e.data.v, h, newton, e.data.history)) {
+    case detail::ImplicitOutcome::converged:
+      return true;
+    case detail::ImplicitOutcome::not_converged:
+      return diverge(e.data, t_start,
+                     "Newton's iteration did not converge in " + std::to_string(stepping.newton_iterations) +
+                         " iterations, even on 1/16 of the step");
+    case detail::ImplicitOutcome::non_finite:
+      return diverge(e.data, t_start, "non-finite state");
+  }
+  return false;
 }
 
 // dopri5: every member tries the smallest step any of them proposes; if one rejects it, those
@@ -340,7 +366,7 @@ void Simulation::World::finish_group_step(const std::vector<ClothEntry*>& group,
 }
 
 detail::StepContext Simulation::World::context(ClothEntry& e) {
-  return {e.data.model, e.data.pins, e.spans, executor, static_cast<int>(e.bands.size()), counters};
+  return {e.data.model, e.data.pins, e.spans, executor, static_cast<int>(e.bands.size()), counters, clock};
 }
 
 // Grabbed pins chase their targets: velocity = (target - position) / max(time constant, h),

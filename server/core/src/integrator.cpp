@@ -14,6 +14,9 @@ constexpr detail::Named<Method> kMethods[] = {
     {Method::velocity_verlet, "velocity_verlet"},
     {Method::rk4, "rk4"},
     {Method::dopri5, "dopri5"},
+    {Method::backward_euler, "backward_euler"},
+    {Method::bdf2, "bdf2"},
+    {Method::implicit_midpoint, "implicit_midpoint"},
 };
 }  // namespace
 
@@ -34,8 +37,11 @@ int method_order(Method method) {
   switch (method) {
     case Method::explicit_euler:
     case Method::symplectic_euler:
+    case Method::backward_euler:
       return 1;
     case Method::velocity_verlet:
+    case Method::bdf2:
+    case Method::implicit_midpoint:
       return 2;
     case Method::rk4:
       return 4;
@@ -43,6 +49,10 @@ int method_order(Method method) {
       return 5;
   }
   return 0;
+}
+
+bool is_implicit(Method method) {
+  return method == Method::backward_euler || method == Method::bdf2 || method == Method::implicit_midpoint;
 }
 
 std::string validate(const Stepping& stepping) {
@@ -57,6 +67,11 @@ std::string validate(const Stepping& stepping) {
     out << "substeps must be 0 (derive from dt) or a whole number up to 1e7, got " << stepping.substeps;
   } else if (stepping.max_substeps < 1 || stepping.max_substeps > 10000000) {
     out << "max_substeps must be in [1, 1e7], got " << stepping.max_substeps;
+  } else if (!std::isfinite(stepping.newton_tolerance) || stepping.newton_tolerance < 1e-12 ||
+             stepping.newton_tolerance > 0.1) {
+    out << "newton_tolerance must be a number in [1e-12, 0.1] m, got " << stepping.newton_tolerance;
+  } else if (stepping.newton_iterations < 1 || stepping.newton_iterations > 1000) {
+    out << "newton_iterations must be a whole number in [1, 1000], got " << stepping.newton_iterations;
   }
   return out.str();
 }

@@ -48,6 +48,27 @@ inline double spring_energy(const SpringFamily& fam, double length) {
   return 0.5 * fam.stiffness * stretch * stretch;
 }
 
+// T(L) and T'(L) of a spring's elastic law (lattice_kernel.hpp's spring_row): Hooke's law
+// T = k (L - L0); past the buckling onset y* (y = 1 - L / L0), T = -(b phi(y)) up to y = 1/2 and
+// -(b phi(1/2) + k L0 (y - 1/2)) beyond, so T' = b phi'(y) / L0, then k.
+struct SpringTension {
+  double value;  // N
+  double slope;  // N/m
+};
+inline SpringTension spring_tension(const SpringFamily& fam, double length) {
+  const double compression = 1.0 - length / fam.rest_length;
+  if (fam.buckles() && compression > fam.buckling_onset) {
+    if (compression > kBuckledEnd) {
+      return {-(fam.buckling_load * buckled_force_factor(kBuckledEnd) +
+                fam.stiffness * fam.rest_length * (compression - kBuckledEnd)),
+              fam.stiffness};
+    }
+    return {-fam.buckling_load * buckled_force_factor(compression),
+            fam.buckling_load * buckled_force_slope(compression) / fam.rest_length};
+  }
+  return {fam.stiffness * (length - fam.rest_length), fam.stiffness};
+}
+
 // E = sum 1/2 m_p |v|^2 + sum_springs w spring_energy + sum_triples w 1/2 K |D|^2 - sum m_p g . x,
 // w the elements' weights and m_p the particles' masses (LatticeWeights).
 inline Energy energy(const ClothModel& m, const Field3& x, const Field3& v) {

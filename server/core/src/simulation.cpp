@@ -41,7 +41,7 @@ int Simulation::World::bands_for(const ClothModel& m) const {
 void Simulation::World::reallocate(ClothEntry& e) {
   ClothData& d = e.data;
   const int bands = bands_for(d.model);
-  e.ws.allocate(d.model.nx, d.model.ny, bands, stepping.method);
+  e.ws.allocate(d.model.nx, d.model.ny, d.model.cut.get(), bands, stepping.method);
   e.bands.assign(bands, BandResult{});
   e.spans.build(d.model.nx, d.model.ny, d.model.cut.get(), d.pins, skips.pinned_particles);
   if (!e.tree.fits(d.model.nx, d.model.ny, d.model.cut)) e.tree.build(d.model.nx, d.model.ny, d.model.cut);
@@ -50,7 +50,7 @@ void Simulation::World::reallocate(ClothEntry& e) {
 }
 
 // After a change of model, state, pins or method: buffers, a new stable-step estimate, a fresh
-// dopri5 controller, no cached accelerations; wakes the cloth.
+// dopri5 controller, no BDF2 history, no cached accelerations; wakes the cloth.
 void Simulation::World::rebuild(ClothEntry& e) {
   ClothData& d = e.data;
   reallocate(e);
@@ -63,6 +63,7 @@ void Simulation::World::rebuild(ClothEntry& e) {
   }
   d.stability = estimate_stability(d.model, stepping.method, d.stability_strain, d.stability_alignment);
   d.dopri_h = 0.0;
+  d.history.h = 0.0;  // BDF2 starts again (with a backward Euler step)
   e.ws.invalidate();
   wake(e);
 }

@@ -27,6 +27,16 @@ struct Mat2 {
   Mat2 scaled(double s) const { return {s * a, s * b, s * c, s * d}; }
 };
 
+// The implicit methods' amplification uses Eigen (for reports: no step count depends on it,
+// their estimate being unbounded).
+Eigen::Matrix2d dense(const Mat2& m) { return (Eigen::Matrix2d() << m.a, m.b, m.c, m.d).finished(); }
+
+// The largest |eigenvalue| of a square Eigen matrix.
+template <class M>
+double spectral_radius(const M& m) {
+  return m.eigenvalues().cwiseAbs().maxCoeff();
+}
+
 constexpr int kThetaSamples = 33;              // per axis over [0, pi]
 constexpr double kStableRadius = 1.0 + 1e-12;  // |eigenvalue| allowed for rounding
 
@@ -171,6 +181,20 @@ double amplification(Method method, double omega, double gamma, double h) {
     case Method::dopri5:
       // Stability function of the 5th-order Dormand-Prince solution: sum_{k<=5} z^k/k! + z^6/600.
       return radius_of_identity_plus(taylor_less_identity(hz, 5, 1.0 / 600.0));
+    case Method::backward_euler:  // y' = (I - h A)^-1 y
+      return spectral_radius((Eigen::Matrix2d::Identity() - dense(hz)).inverse());
+    case Method::implicit_midpoint:  // y' = (I - h A / 2)^-1 (I + h A / 2) y
+      return spectral_radius((Eigen::Matrix2d::Identity() - 0.5 * dense(hz)).inverse() *
+                             (Eigen::Matrix2d::Identity() + 0.5 * dense(hz)));
+    case Method::bdf2: {
+      // Equal steps: (I - 2/3 h A) y' = 4/3 y - 1/3 y_prev, on the pair (y, y_prev).
+      const Eigen::Matrix2d p = (Eigen::Matrix2d::Identity() - (2.0 / 3.0) * dense(hz)).inverse();
+      Eigen::Matrix4d pair = Eigen::Matrix4d::Zero();
+      pair.topLeftCorner<2, 2>() = (4.0 / 3.0) * p;
+      pair.topRightCorner<2, 2>() = (-1.0 / 3.0) * p;
+      pair.bottomLeftCorner<2, 2>() = Eigen::Matrix2d::Identity();
+      return spectral_radius(pair);
+    }
   }
   return 0.0;
 }
@@ -282,6 +306,7 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
             out.omega_max = omega;
             out.gamma_max = mode.gamma;
           }
+          if (is_implicit(method)) continue;  // stable at every step
           if (method == Method::explicit_euler) {
             h_limit = std::min(h_limit, explicit_euler_limit(omega, mode.gamma));
             continue;
@@ -300,7 +325,9 @@ StabilityEstimate estimate_stability(const ClothModel& model, Method method, dou
       }
     }
   }
-  out.stable_dt = std::isfinite(h_limit) ? h_limit : 0.0;
+  out.stable_dt = is_implicit(method)      ? std::numeric_limits<double>::infinity()
+                  : std::isfinite(h_limit) ? h_limit
+                                           : 0.0;
   return out;
 }
 

@@ -45,7 +45,7 @@ void FreeSpans::build(int nx, int ny, const LatticeCut* cut, const std::vector<P
   for (const auto& [i0, i1] : m_spans) m_free += i1 - i0;
 }
 
-void Workspace::allocate(int nx, int ny, int bands, Method method) {
+void Workspace::allocate(int nx, int ny, const LatticeCut* cut, int bands, Method method) {
   const Eigen::Index n = static_cast<Eigen::Index>(nx) * ny;
   // Sizes a buffer for n particles if the method uses it, frees it otherwise.
   const auto need = [n](Field3& f, bool used) {
@@ -74,6 +74,18 @@ void Workspace::allocate(int nx, int ny, int bands, Method method) {
     rk4.clear();
     rk4.resize(rk4_bands);
     for (Rk4Band& b : rk4) b.resize(nx);
+  }
+  const bool implicit_method = is_implicit(method);
+  for (Field3* f : {&implicit.x_hat, &implicit.w_hat, &implicit.w, &implicit.w_last, &implicit.delta, &implicit.xs,
+                    &implicit.vs, &implicit.a, &implicit.start_x, &implicit.start_v}) {
+    need(*f, implicit_method);
+  }
+  if (implicit_method) {
+    implicit.system.shape(nx, ny, cut ? cut->particle : std::vector<double>{});  // analysed once per shape
+    implicit.rhs.setZero(3 * implicit.system.unknowns());
+  } else {
+    implicit.rhs.resize(0);
+    implicit.system = LatticeSystem{};
   }
   row_sums.assign(ny, 0.0);
   row_updates.assign(ny, 0);
@@ -129,33 +141,6 @@ void for_updated_runs(const StepContext& ctx, F&& f) {
   parallel_for(ctx.executor, ctx.bands, task);
 }
 
-// Puts each pinned particle where its prescribed motion has it tau seconds into the step.
-void place_pins(const StepContext& ctx, Field3& x, Field3& v, double tau) {
-  for (const Pin& pin : ctx.pins) {
-    x.row(pin.particle) = (pin.position + tau * pin.velocity).transpose().array();
-    v.row(pin.particle) = pin.velocity.transpose().array();
-  }
-}
-
-void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
-  place_pins(ctx, ws.x_out, ws.v_out, h);
-  // A cut cloth's absent particles stay where they are, at rest: the update loops skip them, so
-  // the buffer that becomes the state holds an older state's rows (or none) there.
-  if (ctx.model.cut) {
-    for (int p : ctx.model.cut->absent) {
-      ws.x_out.row(p) = x.row(p);
-      ws.v_out.row(p).setZero();
-    }
-  }
-  x.swap(ws.x_out);
-  v.swap(ws.v_out);
-  ++ctx.counters.steps;
-  for (long& updated : ws.row_updates) {  // what the update loops really did
-    ctx.counters.integrated_particles += static_cast<std::uint64_t>(updated);
-    updated = 0;
-  }
-  ctx.counters.pin_updates += ctx.pins.size();
-}
 
 // Classic RK4 on x' = v, v' = a(x, v), stage by stage:
 //   k1 = (v0, a1 = a(x0, v0)),           X2 = x0 + h/2 v0, V2 = v0 + h/2 a1
@@ -375,6 +360,42 @@ constexpr double kE[kStages] = {71.0 / 57600.0,      0.0,          -71.0 / 16695
 
 }  // namespace
 
+void evaluate_accelerations(const StepContext& ctx, Workspace& ws, const Field3& x, const Field3& v, Field3& a) {
+  const int nx = ctx.model.nx;
+  const MutableFieldView out = mutable_view(a);
+  auto store = [&](int j, const double* const* row) {
+    for (int c = 0; c < 3; ++c) std::copy(row[c], row[c] + nx, out.c[c] + static_cast<long>(j) * nx);
+  };
+  evaluate(ctx, ws, x, v, store);
+}
+
+void place_pins(const StepContext& ctx, Field3& x, Field3& v, double tau) {
+  for (const Pin& pin : ctx.pins) {
+    x.row(pin.particle) = (pin.position + tau * pin.velocity).transpose().array();
+    v.row(pin.particle) = pin.velocity.transpose().array();
+  }
+}
+
+void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double tau) {
+  place_pins(ctx, ws.x_out, ws.v_out, tau);
+  // A cut cloth's absent particles stay where they are, at rest: the update loops skip them, so
+  // the buffer that becomes the state holds an older state's rows (or none) there.
+  if (ctx.model.cut) {
+    for (int p : ctx.model.cut->absent) {
+      ws.x_out.row(p) = x.row(p);
+      ws.v_out.row(p).setZero();
+    }
+  }
+  x.swap(ws.x_out);
+  v.swap(ws.v_out);
+  ++ctx.counters.steps;
+  for (long& updated : ws.row_updates) {  // what the update loops really did
+    ctx.counters.integrated_particles += static_cast<std::uint64_t>(updated);
+    updated = 0;
+  }
+  ctx.counters.pin_updates += ctx.pins.size();
+}
+
 void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
   switch (method) {
     case Method::explicit_euler:
@@ -385,8 +406,11 @@ void step_fixed(Method method, const StepContext& ctx, Workspace& ws, Field3& x,
       return step_verlet(ctx, ws, x, v, h);
     case Method::rk4:
       return step_rk4(ctx, ws, x, v, h);
-    case Method::dopri5:
-      break;  // adaptive: see step_dopri5
+    case Method::dopri5:          // adaptive: see step_dopri5
+    case Method::backward_euler:  // implicit: see implicit.hpp
+    case Method::bdf2:
+    case Method::implicit_midpoint:
+      break;
   }
 }
 

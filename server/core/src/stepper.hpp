@@ -7,6 +7,7 @@
 
 #include "drape/core/simulation.hpp"
 #include "lattice_kernel.hpp"
+#include "lattice_system.hpp"
 
 namespace drape::detail {
 
@@ -78,6 +79,18 @@ class Rk4Band {
   AlignedBuffer m_storage;
 };
 
+// Buffers of the implicit methods' steps (implicit.hpp).
+struct ImplicitBuffers {
+  Field3 x_hat, w_hat;      // the stage equation's constants (n x 3)
+  Field3 w, w_last, delta;  // the iterate, the last one and Newton's update (n x 3, m/s)
+  Field3 xs, vs;            // the stage state the forces are evaluated at (n x 3)
+  Field3 a;                 // its accelerations (n x 3, m/s^2)
+  Field3 start_x, start_v;  // the state before a step that may be retried in parts (n x 3)
+  Eigen::VectorXd rhs;      // (3 present particles, LatticeSystem::unknown): -M r, then Newton's update
+  std::vector<char> fixed;  // (n) pinned or absent: not an unknown
+  LatticeSystem system;
+};
+
 // Buffers of one cloth's steps, allocated once (and again only when the cloth is rebuilt).
 struct Workspace {
   Field3 x_out, v_out;  // the state after the step (n x 3)
@@ -90,6 +103,7 @@ struct Workspace {
   bool fsal_valid = false;             // dopri5: stage_a[0] = a(x, v) of the current state
   std::vector<KernelScratch> scratch;  // one per band
   std::vector<Rk4Band> rk4;            // one per band, rk4 only
+  ImplicitBuffers implicit;            // implicit methods only
   std::vector<double> row_sums;        // one per lattice row, for reductions in a fixed order
   std::vector<long> row_updates;       // particles the integrator updated in each row this step
   // Per row, the largest squared speed of its free particles (m^2/s^2) and whether all are
@@ -100,9 +114,10 @@ struct Workspace {
   std::vector<char> row_finite;
   bool row_speeds_valid = false;  // set by the step that noted them, cleared by their reader
 
-  // Sizes every buffer for the lattice, band count and method. Buffers that keep their size keep
-  // their contents, so the cached accelerations survive a change of band count.
-  void allocate(int nx, int ny, int bands, Method method);
+  // Sizes every buffer for the lattice (and its cut, null: none), band count and method. Buffers
+  // that keep their size keep their contents, so the cached accelerations survive a change of
+  // band count.
+  void allocate(int nx, int ny, const LatticeCut* cut, int bands, Method method);
   void invalidate() { accel_valid = fsal_valid = false; }
 };
 
@@ -124,7 +139,19 @@ struct StepContext {
   Executor* executor;
   int bands;
   WorkCounters& counters;
+  const Clock* clock;  // times the implicit methods' linear algebra (null: none)
 };
+
+// a(x, v) of every particle into a (n x 3, m/s^2), over the context's bands.
+void evaluate_accelerations(const StepContext& ctx, Workspace& ws, const Field3& x, const Field3& v, Field3& a);
+
+// Puts each pinned particle where its prescribed motion has it tau seconds into the step.
+void place_pins(const StepContext& ctx, Field3& x, Field3& v, double tau);
+
+// Ends a step whose new state is in ws.x_out / ws.v_out: pins at tau seconds into their motion,
+// a cut cloth's absent particles kept, the buffers swapped (the old state then in ws.x_out /
+// ws.v_out) and the work counted.
+void finish_step(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double tau);
 
 // Advances (x, v) by h with a fixed-step method. Afterwards the previous state is in
 // ws.x_out / ws.v_out (the buffers are swapped, not copied).

@@ -15,6 +15,7 @@
 
 #include "cloth_contact.hpp"
 #include "drape/core/simulation.hpp"
+#include "implicit.hpp"
 #include "measure.hpp"
 #include "stepper.hpp"
 
@@ -50,6 +51,7 @@ struct ClothData {
   Field3 good_x, good_v;       // state at the end of the last healthy frame
   std::vector<Pin> good_pins;  // and its pins
   double dopri_h = 0.0;        // s, next dopri5 step to try (0: start from the step cap)
+  detail::StepHistory history;  // BDF2: the state before the last step (h = 0: none)
 };
 
 struct ClothEntry {
@@ -144,6 +146,7 @@ struct Simulation::World {
   // pass of contact between cloth surfaces; members found diverged leave `alive`.
   void finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h, double t_end,
                          bool frame_end, ContactInterval& interval);
+  bool step_implicit(ClothEntry& e, double h, double t_start);
   detail::StepContext context(ClothEntry& e);
   static void steer_pins(ClothEntry& e, double h);
   static void move_pins(ClothData& d, double h);

@@ -14,18 +14,25 @@ enum class Method {
   velocity_verlet,   // half kick, drift, half kick                   order 2, 1 evaluation
   rk4,               // classic Runge-Kutta                           order 4, 4 evaluations
   dopri5,            // Dormand-Prince 5(4), adaptive step size       order 5, 6 evaluations
+  // Implicit methods (implicit.hpp): each step solves its stage equation with Newton's method.
+  backward_euler,     // v' = v + h a(x', v'), x' = x + h v'           order 1, damps every mode
+  bdf2,               // two-step backward differentiation formula     order 2, damps stiff modes
+  implicit_midpoint,  // x' = x + h v_m, v' = v + h a(x_m, v_m) at the midpoint  order 2, keeps energy
 };
 std::string_view method_name(Method method);
 std::optional<Method> parse_method(std::string_view name);
 const std::vector<Method>& all_methods();
 int method_order(Method method);
+// Whether the method solves a system of equations each step (unconditionally stable).
+bool is_implicit(Method method);
 
 // How a frame of duration T is cut into steps: n = max(1, ceil(T / h)) equal steps of T / n,
 // where h = dt with auto_dt off, and h = min(dt, safety * stable_dt) with it on (the default),
 // stable_dt being the core's stable-step estimate for the cloth (see stability.hpp). A method
 // unstable at every step (explicit Euler without damping) has stable_dt = 0 and gets h = dt.
 // With substeps > 0 every frame is exactly that many equal steps instead, whatever dt says.
-// dopri5 adapts its step to the tolerance instead, never above h.
+// dopri5 adapts its step to the tolerance instead, never above h. The implicit methods are
+// stable at every step: for them the auto step is h = dt.
 struct Stepping {
   Method method = Method::rk4;
   double dt = 1.0 / 600.0;    // s, largest step, > 0
@@ -35,6 +42,13 @@ struct Stepping {
   double tolerance = 1e-6;    // dopri5: mixed absolute/relative error per step (m and m/s)
   int max_substeps = 100000;  // cap on steps per frame: fixed-step methods then take larger
                               // steps (FrameReport::substeps_capped), dopri5 reports divergence
+  // Implicit methods: Newton's iteration on the stage equation stops once every free particle's
+  // position defect (its step's residual, as a position: implicit.hpp) is at most
+  // newton_tolerance; a step whose iteration has not got there after newton_iterations
+  // iterations is retried as two half steps, and so on down to 1/16 of it, before the cloth is
+  // declared diverged.
+  double newton_tolerance = 1e-6;  // m, in [1e-12, 1e-1]
+  int newton_iterations = 20;      // in [1, 1000]
 };
 
 // Empty if valid, otherwise a readable reason.

@@ -135,6 +135,13 @@ struct WorkCounters {
   std::uint64_t contacts = 0;              // pairs the response acted on
   std::uint64_t contact_fallbacks = 0;     // particles moved in impact zones
   double contact_seconds = 0.0;            // time in those passes (0 without a clock: set_clock)
+  // Implicit methods (Stepping::method): their Newton iterations and linear algebra.
+  std::uint64_t newton_iterations = 0;  // Newton updates over all implicit steps
+  std::uint64_t newton_failures = 0;    // step attempts whose iteration did not converge (retried
+                                        // as halves, or the cloth diverged)
+  std::uint64_t factorizations = 0;     // numerical factorisations of a step's matrix
+  std::uint64_t linear_solves = 0;      // solves with a factorisation
+  double linear_seconds = 0.0;          // time in assembly, factorisation and solves (0 without a clock)
 };
 
 struct Energy {

@@ -20,7 +20,8 @@ namespace drape {
 struct StabilityEstimate {
   double omega_max = 0.0;  // rad/s, bound on the highest natural frequency
   double gamma_max = 0.0;  // 1/s, damping rate of the stiffest mode
-  double stable_dt = 0.0;  // s, 0 if the method is unstable for every step (explicit Euler, undamped)
+  double stable_dt = 0.0;  // s, 0 if the method is unstable for every step (explicit Euler, undamped),
+                           // +infinity if it is stable for every step (the implicit methods)
 };
 
 // How much stiffer, and faster damped, a deformed cloth is than its rest lattice: with e_s the

@@ -1,0 +1,196 @@
+#include "implicit.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "discrete_gradient.hpp"
+#include "jacobian.hpp"
+
+namespace drape::detail {
+namespace {
+
+// A factorisation is reused while each iteration shrinks |r| at least this much.
+constexpr double kRefreshContraction = 0.25;
+// An update that grows |r| is halved at most this many times.
+constexpr int kMostHalvings = 4;
+
+// One step's stage equation: w = w_hat + beta a(x_hat + beta w, w), its pins seen at `tau` into
+// the step; `formula` is the method whose x' and v' follow from w (BDF2 without a usable last
+// step is backward Euler).
+struct Stage {
+  Method formula;
+  double beta;            // s
+  double tau;             // s
+  const Field3* x_start;  // the step's start, for the midpoint rule's discrete gradient
+};
+
+// Sets x_hat and w_hat for a step of h from (x, v) (implicit.hpp).
+Stage set_up(Method method, double h, const StepHistory& history, const Field3& x, const Field3& v,
+             ImplicitBuffers& b) {
+  if (method == Method::bdf2 && history.h > 0.0 && h <= 2.0 * history.h) {
+    const double s = h / history.h;
+    const double a1 = (1.0 + s) * (1.0 + s) / (1.0 + 2.0 * s);
+    const double a2 = s * s / (1.0 + 2.0 * s);
+    const double g = (1.0 + s) / (1.0 + 2.0 * s);
+    b.x_hat = a1 * x - a2 * history.x;
+    b.w_hat = a1 * v - a2 * history.v;
+    return {Method::bdf2, g * h, h, &x};
+  }
+  b.x_hat = x;
+  b.w_hat = v;
+  if (method == Method::implicit_midpoint) return {Method::implicit_midpoint, 0.5 * h, 0.5 * h, &x};
+  return {Method::backward_euler, h, h, &x};
+}
+
+struct Residual {
+  double defect = 0.0;  // m: beta max_p |r_p|, largest component of a free particle's
+  double norm2 = 0.0;   // (m/s)^2: sum of |r_p|^2 over free particles
+};
+
+// r at the iterate b.w: the stage state, its accelerations, then r = w - w_hat - beta a; leaves
+// -M r (the Newton system's right-hand side, zero for fixed particles) in b.rhs.
+Residual residual(const StepContext& ctx, Workspace& ws, const Stage& stage, double t0) {
+  ImplicitBuffers& b = ws.implicit;
+  b.xs = b.x_hat + stage.beta * b.w;
+  b.vs = b.w;
+  place_pins(ctx, b.xs, b.vs, t0 + stage.tau);
+  evaluate_accelerations(ctx, ws, b.xs, b.vs, b.a);
+  if (stage.formula == Method::implicit_midpoint) add_discrete_gradient(ctx.model, *stage.x_start, b.xs, b.a);
+  Residual out;
+  double largest = 0.0;
+  for (int p = 0; p < ctx.model.particle_count(); ++p) {
+    const int u = b.system.unknown(p);
+    if (u < 0) continue;  // absent
+    const double mass = ctx.model.particle_mass(p);
+    for (int c = 0; c < 3; ++c) {
+      if (b.fixed[p]) {
+        b.rhs[3 * u + c] = 0.0;
+        continue;
+      }
+      const double r = b.w(p, c) - b.w_hat(p, c) - stage.beta * b.a(p, c);
+      largest = std::max(largest, std::abs(r));
+      if (!std::isfinite(r)) largest = r;  // max() drops NaN
+      out.norm2 += mass * r * r;
+      b.rhs[3 * u + c] = -mass * r;
+    }
+  }
+  out.defect = stage.beta * largest;
+  return out;
+}
+
+double seconds(const Clock* clock) { return clock ? clock->seconds() : 0.0; }
+
+// Newton's iteration on the stage equation (implicit.hpp).
+ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& stage, double t0, const Field3& v,
+                            const StepHistory& history, const NewtonSettings& newton) {
+  ImplicitBuffers& b = ws.implicit;
+  const int n = ctx.model.particle_count();
+  // The first guess: the velocity at the stage's time tau, extrapolated along the last step's
+  // change, v + tau / h_prev (v - v_prev); without a last step, v.
+  b.w = b.w_hat;
+  if (history.h > 0.0) {
+    if (stage.formula == Method::implicit_midpoint) {
+      b.w = 0.5 * (v + history.v);
+    } else {
+      b.w = v + (stage.tau / history.h) * (v - history.v);
+    }
+  }
+  Residual now = residual(ctx, ws, stage, t0);
+  bool refresh = true;
+  for (int it = 0;; ++it) {
+    if (!std::isfinite(now.defect) || !std::isfinite(now.norm2)) return ImplicitOutcome::non_finite;
+    if (now.defect <= newton.tolerance || it == newton.iterations) {
+      ctx.counters.newton_iterations += static_cast<std::uint64_t>(it);
+      return now.defect <= newton.tolerance ? ImplicitOutcome::converged : ImplicitOutcome::not_converged;
+    }
+    const double started = seconds(ctx.clock);
+    if (refresh) {
+      b.system.begin(b.fixed, ctx.model.mass);
+      const bool gradient = stage.formula == Method::implicit_midpoint;
+      assemble_step_matrix(ctx.model, b.xs, stage.beta, gradient ? stage.x_start : nullptr, b.system);
+      if (!b.system.factor()) return ImplicitOutcome::not_converged;
+      ++ctx.counters.factorizations;
+    }
+    b.system.solve(b.rhs);  // now Newton's update
+    ++ctx.counters.linear_solves;
+    ctx.counters.linear_seconds += seconds(ctx.clock) - started;
+    for (int p = 0; p < n; ++p) {
+      const int u = b.system.unknown(p);
+      for (int c = 0; c < 3; ++c) b.delta(p, c) = b.fixed[p] ? 0.0 : b.rhs[3 * u + c];
+    }
+    b.w_last = b.w;
+    double fraction = 1.0;
+    Residual next;
+    for (int halving = 0;; ++halving) {
+      b.w = b.w_last + fraction * b.delta;
+      next = residual(ctx, ws, stage, t0);
+      if (next.norm2 <= now.norm2 || halving == kMostHalvings) break;
+      fraction *= 0.5;
+    }
+    refresh = !(next.norm2 <= kRefreshContraction * kRefreshContraction * now.norm2);
+    now = next;
+  }
+}
+
+// One step of h starting t0 into the step the pins' positions are at; (x, v) and the history
+// change only if it converges.
+ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
+                         double t0, const NewtonSettings& newton, StepHistory& history) {
+  ImplicitBuffers& b = ws.implicit;
+  const Stage stage = set_up(method, h, history, x, v, b);
+  const ImplicitOutcome outcome = solve_stage(ctx, ws, stage, t0, v, history, newton);
+  if (outcome != ImplicitOutcome::converged) return outcome;
+  if (stage.formula == Method::implicit_midpoint) {
+    ws.x_out = x + h * b.w;
+    ws.v_out = 2.0 * b.w - v;
+  } else {
+    ws.x_out = b.x_hat + stage.beta * b.w;
+    ws.v_out = b.w;
+  }
+  history.x = x;
+  history.v = v;
+  history.h = h;
+  finish_step(ctx, ws, x, v, t0 + h);
+  ctx.counters.integrated_particles += static_cast<std::uint64_t>(ctx.spans.free_count());
+  ws.row_speeds_valid = false;  // the health check notes the speeds itself
+  return ImplicitOutcome::converged;
+}
+
+// The step, and if it does not converge its two halves, recursively (implicit.hpp).
+ImplicitOutcome step_in_parts(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
+                              double t0, int depth, const NewtonSettings& newton, StepHistory& history) {
+  const ImplicitOutcome outcome = one_step(method, ctx, ws, x, v, h, t0, newton, history);
+  if (outcome != ImplicitOutcome::not_converged) return outcome;
+  ++ctx.counters.newton_failures;
+  if (depth == kMostRetryHalvings) return outcome;
+  for (int half = 0; half < 2; ++half) {
+    const ImplicitOutcome part =
+        step_in_parts(method, ctx, ws, x, v, 0.5 * h, t0 + half * 0.5 * h, depth + 1, newton, history);
+    if (part != ImplicitOutcome::converged) return part;
+  }
+  return ImplicitOutcome::converged;
+}
+
+}  // namespace
+
+ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
+                              const NewtonSettings& newton, StepHistory& history) {
+  ImplicitBuffers& b = ws.implicit;
+  const int n = ctx.model.particle_count();
+  b.fixed.assign(n, 0);
+  for (int p = 0; p < n; ++p) b.fixed[p] = !ctx.model.present(p);
+  for (const Pin& pin : ctx.pins) b.fixed[pin.particle] = 1;
+  // Kept to restore if the step fails, even in parts (a part that converged has moved them).
+  b.start_x = x;
+  b.start_v = v;
+  const StepHistory before = history;
+  const ImplicitOutcome outcome = step_in_parts(method, ctx, ws, x, v, h, 0.0, 0, newton, history);
+  if (outcome != ImplicitOutcome::converged) {
+    x = b.start_x;
+    v = b.start_v;
+    history = before;
+  }
+  return outcome;
+}
+
+}  // namespace drape::detail

@@ -1,0 +1,69 @@
+#pragma once
+// The implicit methods: backward Euler, BDF2 and the implicit midpoint rule.
+//
+// Each step of each method comes down to one stage equation in an unknown velocity w (n x 3):
+//   w = w_hat + beta a(x_hat + beta w, w),
+// with a the force kernel's accelerations (lattice_kernel.hpp, every force term of the cloth),
+// and beta, x_hat, w_hat and the new state (x', v') by the method, for a step from (x, v) of h:
+//   backward Euler     beta = h,      x_hat = x,  w_hat = v;  x' = x_hat + beta w,  v' = w
+//   implicit midpoint  beta = h / 2,  x_hat = x,  w_hat = v;  x' = x + h w,  v' = 2 w - v
+//       (w is the midpoint velocity v_m = (v + v') / 2, and x_hat + beta w the midpoint x_m);
+//       its springs' forces are the discrete gradient of their energy between x and x'
+//       (discrete_gradient.hpp), so that an undamped step keeps the energy exactly
+//   BDF2               beta = g h,  x_hat = a1 x - a2 x_prev,  w_hat = a1 v - a2 v_prev;
+//                      x' = x_hat + beta w,  v' = w,
+//       with s = h / h_prev (h_prev the last step's size), a1 = (1 + s)^2 / (1 + 2 s),
+//       a2 = s^2 / (1 + 2 s), g = (1 + s) / (1 + 2 s) (variable-step BDF2; 4/3, 1/3 and 2/3
+//       for equal steps). Without a last step, or after one more than twice shorter (where
+//       variable-step BDF2 loses its stability), the step is a backward Euler step.
+// Pinned particles are not unknowns: the forces see them on their prescribed paths at the
+// stage's time (h, or h / 2 for the midpoint rule).
+//
+// Newton's method solves the equation for the residual r(w) = w - w_hat - beta a(x_hat + beta w, w)
+// (m/s): multiplied by the masses M, its Jacobian is A = M - beta dF/dv - beta^2 dF/dx
+// (jacobian.hpp), and each iteration solves A delta = -M r (lattice_system.hpp). It stops when
+// every free particle's position defect beta |r_p| (m, largest component) is at most the
+// tolerance: the stage equation then holds to within the tolerance, as a position. The
+// iteration starts from the velocity at the stage's time extrapolated along the last step, or,
+// for the midpoint rule, from the last step's midpoint velocity (v + v_prev) / 2: its stiff
+// modes ring undamped, v flipping sign from step to step, and only that guess follows them.
+// A is refactored at the first iteration and after any iteration that shrank |r| (the norm
+// |r|^2 = sum_p m_p |r_p|^2 over free particles) by less than kRefreshContraction; otherwise the
+// last factorisation is reused (the simplified Newton iteration: the same solution, each
+// iteration cheaper). With the exact A, Newton's update is a descent direction for |r|^2
+// (d/ds |r(w + s delta)|^2 = -2 |r|^2 at s = 0), so an update that grows |r| is halved, up to
+// kMostHalvings times.
+
+#include "drape/core/integrator.hpp"
+#include "stepper.hpp"
+
+namespace drape::detail {
+
+// The state before a cloth's last step and that step's size, for BDF2 (h = 0: none).
+struct StepHistory {
+  Field3 x, v;  // (n x 3)
+  double h = 0.0;
+};
+
+struct NewtonSettings {
+  double tolerance = 1e-6;  // m
+  int iterations = 20;
+};
+
+enum class ImplicitOutcome {
+  converged,
+  not_converged,  // Newton's iteration did not reach the tolerance, even on 1/16 of the step
+  non_finite,
+};
+
+// How many times a step is halved before it is declared not converged: 2^4 = 16 parts.
+constexpr int kMostRetryHalvings = 4;
+
+// Advances (x, v) by h with an implicit method. A step whose iteration does not converge is
+// counted (WorkCounters::newton_failures) and taken again as two halves, each of which may be
+// halved again, down to 1/16 of h; if even that fails, (x, v) and the history are left as they
+// were before the step. The old state is not kept in ws.x_out / ws.v_out.
+ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
+                              const NewtonSettings& newton, StepHistory& history);
+
+}  // namespace drape::detail

@@ -1,0 +1,289 @@
+// The implicit methods (backward Euler, BDF2, implicit midpoint): their matrix against finite
+// differences, unconditional stability, Newton's convergence and its reported failures, pins,
+// threads and bad settings. (One spring against the analytic solution: test_analytic_spring.cpp;
+// observed orders: test_convergence.cpp; obstacles: test_collisions.cpp.)
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "drape/core/accelerations.hpp"
+#include "drape/core/scenes.hpp"
+#include "jacobian.hpp"
+#include "test_support.hpp"
+#include "thread_pool.hpp"
+
+namespace drape {
+namespace {
+
+const Method kImplicit[] = {Method::backward_euler, Method::bdf2, Method::implicit_midpoint};
+
+// --- the matrix ---
+
+// A = M - beta dF/dv - beta^2 dF/dx against central differences of the force kernel, on a
+// stretched fabric (every spring in tension, so nothing is projected out) at rest, with
+// aerodynamic wind and global damping: every force term's Jacobian but those the matrix leaves
+// out by design, which vanish at rest in still air (jacobian.hpp).
+TEST(Implicit, MatrixIsTheForcesJacobian) {
+  for (const bool cut : {false, true}) {
+    ClothSpec spec = test::flat_sheet(6, 5, 0.5, 0.4);
+    spec.fabric = *fabric_preset("cotton");
+    spec.forces.gravity = Vec3(0.0, -9.81, 0.0);
+    spec.forces.damping = 0.02;
+    spec.forces.wind = {WindModel::aerodynamic, Vec3::Zero(), 0.7};
+    if (cut) {
+      ClothShape disc;
+      disc.radius = 0.19;
+      spec.shape = disc;
+    }
+    const ClothModel model = make_cloth_model(spec);
+    Field3 x = initial_positions(spec) * 1.01;                                             // 1 % stretch
+    for (int p = 0; p < model.particle_count(); ++p) x(p, 2) = 0.003 * std::sin(1.7 * p);  // not flat
+    const Field3 v = Field3::Zero(x.rows(), 3);
+    const int n = model.particle_count();
+    const double beta = 0.01;
+    detail::LatticeSystem system;
+    system.shape(model.nx, model.ny, {});  // every particle an unknown, absent ones too
+    system.begin(std::vector<char>(n, 0), model.mass);
+    detail::assemble_step_matrix(model, x, beta, nullptr, system);
+    const Eigen::SparseMatrix<double> full = system.lower().selfadjointView<Eigen::Lower>();
+    const Eigen::MatrixXd a(full);
+
+    // Column 3 q + c of dF/dx and dF/dv, F_p = m_p a_p.
+    Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(3 * n, 3 * n);
+    Field3 plus, minus;
+    const double eps = 1e-7;
+    for (int q = 0; q < n; ++q) {
+      for (int c = 0; c < 3; ++c) {
+        for (const bool velocity : {false, true}) {
+          Field3 xs = x, vs = v;
+          Field3& moved = velocity ? vs : xs;
+          moved(q, c) += eps;
+          accelerations(model, xs, vs, plus);
+          moved(q, c) -= 2 * eps;
+          accelerations(model, xs, vs, minus);
+          const double factor = velocity ? beta : beta * beta;
+          for (int p = 0; p < n; ++p) {
+            for (int r = 0; r < 3; ++r) {
+              expected(3 * p + r, 3 * q + c) -=
+                  factor * model.particle_mass(p) * (plus(p, r) - minus(p, r)) / (2 * eps);
+            }
+          }
+        }
+      }
+    }
+    for (int p = 0; p < n; ++p) expected.block<3, 3>(3 * p, 3 * p) += model.particle_mass(p) * Mat3::Identity();
+    // An absent particle has no mass and no forces: the matrix is the forces' Jacobian on the
+    // present ones and holds only its diagonal (its m_p = 0, plus nothing) elsewhere.
+    for (int p = 0; p < n; ++p) {
+      if (model.present(p)) continue;
+      expected.block(3 * p, 0, 3, 3 * n).setZero();
+      expected.block(0, 3 * p, 3 * n, 3).setZero();
+    }
+    const double scale = a.cwiseAbs().maxCoeff();
+    EXPECT_LT((a - expected).cwiseAbs().maxCoeff(), 1e-6 * scale) << (cut ? "disc" : "whole");
+  }
+}
+
+// --- cloths ---
+
+// The stiff reference cloth of drape bench precision: 1 m at 0.13 kg/m^2, pinned at two corners,
+// every spring type of stiffness k, damped at 1 % of critical.
+ClothSpec stiff_cloth(int n, double stiffness) {
+  const double mass = 0.13 / (static_cast<double>(n) * n);
+  return scenes::swinging_cloth(n, stiffness, mass, 0.01);
+}
+
+// Backward Euler and BDF2 at one step per frame on k = 1e6 N/m, where omega_max h is about 1e3
+// (RK4 would need 400 steps): finite, bounded and never gaining energy for 1000 frames. (The
+// implicit midpoint rule is stable at every step on linear springs only: on this cloth the
+// springs' turning feeds its undamped stiff modes until the speed check stops it, a known trait
+// of the rule on stiff nonlinear problems; drape bench stability reports it.)
+TEST(Implicit, StableAtOneStepPerFrameOnAVeryStiffCloth) {
+  for (Method method : {Method::backward_euler, Method::bdf2}) {
+    Simulation sim;
+    const ClothId id = sim.add_cloth(stiff_cloth(10, 1e6));
+    sim.set_sleep(SleepSettings{false});
+    Stepping stepping;
+    stepping.method = method;
+    stepping.substeps = 1;
+    sim.set_stepping(stepping);
+    const double start = sim.energy(id).total();
+    const double scale = 0.13 * 9.81 * 1.0;  // J: the cloth's weight over its size
+    double most_energy = start, most_strain = 0.0;
+    for (int frame = 0; frame < 1000; ++frame) {
+      sim.advance(1.0 / 60.0);
+      ASSERT_FALSE(sim.health(id).diverged) << method_name(method) << ": " << sim.health(id).reason;
+      most_energy = std::max(most_energy, sim.energy(id).total());
+      most_strain = std::max(most_strain, sim.max_strain(id));
+    }
+    EXPECT_LT(most_energy - start, 1e-3 * scale) << method_name(method);
+    EXPECT_LT(most_strain, 0.01) << method_name(method);
+    EXPECT_EQ(sim.counters().steps, 1000u + sim.counters().newton_failures) << method_name(method);
+  }
+}
+
+// Undamped, the midpoint rule with its discrete-gradient springs keeps the energy over 10 s at one
+// step per frame (to Newton's tolerance), where backward Euler loses most of the swing's and BDF2
+// part of it; the plain midpoint force (the kernel's at the midpoint) is not conservative.
+TEST(Implicit, TheMidpointRuleKeepsTheEnergyOfAnUndampedCloth) {
+  double change[3];
+  for (int k = 0; k < 3; ++k) {
+    Simulation sim;
+    ClothSpec spec = stiff_cloth(10, 2e3);
+    for (SpringCoefficients* f : {&spec.material.structural, &spec.material.shear, &spec.material.flex})
+      f->damping = 0.0;
+    const ClothId id = sim.add_cloth(spec);
+    sim.set_sleep(SleepSettings{false});
+    Stepping stepping;
+    stepping.method = kImplicit[k];
+    stepping.substeps = 1;
+    sim.set_stepping(stepping);
+    const double start = sim.energy(id).total();
+    test::run_frames(sim, 600, 1.0 / 60.0);
+    ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+    change[k] = (sim.energy(id).total() - start) / (0.13 * 9.81 * 1.0);  // of the weight over the size
+  }
+  std::printf("energy change over 10 s, of m g L: backward_euler %.3g, bdf2 %.3g, implicit_midpoint %.3g\n", change[0],
+              change[1], change[2]);
+  EXPECT_LT(std::abs(change[2]), 1e-3);  // midpoint
+  EXPECT_LT(change[0], -0.1);            // backward Euler
+  EXPECT_LT(change[0], change[1]);       // BDF2 loses less
+  EXPECT_LT(change[1], 0.0);
+}
+
+// Newton's iteration reaches the tolerance on the stiff reference scene at one step per frame in
+// a bounded number of iterations: at most 12 a step on average, and a step on halves (a failed
+// attempt) at most once in 20.
+TEST(Implicit, NewtonConvergesInFewIterationsOnTheStiffScenes) {
+  for (double stiffness : {2e3}) {
+    for (Method method : {Method::backward_euler, Method::bdf2}) {
+      Simulation sim;
+      const ClothId id = sim.add_cloth(stiff_cloth(16, stiffness));
+      Stepping stepping;
+      stepping.method = method;
+      stepping.substeps = 1;
+      sim.set_stepping(stepping);
+      test::run_frames(sim, 60, 1.0 / 60.0);
+      ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+      const WorkCounters& c = sim.counters();
+      EXPECT_LE(20 * c.newton_failures, c.steps) << method_name(method) << " k " << stiffness;
+      EXPECT_LE(c.newton_iterations, 12 * c.steps) << method_name(method) << " k " << stiffness;
+      EXPECT_LE(c.factorizations, c.newton_iterations);
+      EXPECT_EQ(c.linear_solves, c.newton_iterations);
+    }
+  }
+}
+
+// An iteration limit of 1 with a tolerance no step meets: every attempt is reported, the step is
+// retried on halves down to 1/16, and the cloth is declared diverged with the reason; its state
+// is the one before the step, never a step that did not converge.
+TEST(Implicit, ANewtonIterationThatDoesNotConvergeIsReportedAndRetriedNeverAccepted) {
+  for (Method method : kImplicit) {
+    Simulation sim;
+    const ClothId id = sim.add_cloth(stiff_cloth(8, 1e5));
+    Stepping stepping;
+    stepping.method = method;
+    stepping.substeps = 1;
+    sim.set_stepping(stepping);
+    sim.advance(1.0 / 60.0);
+    const Field3 x = sim.positions(id), v = sim.velocities(id);
+    stepping.newton_iterations = 1;
+    stepping.newton_tolerance = 1e-12;
+    sim.set_stepping(stepping);
+    sim.reset_counters();
+    const FrameReport report = sim.advance(1.0 / 60.0);
+    EXPECT_EQ(report.diverged, std::vector<ClothId>{id}) << method_name(method);
+    EXPECT_EQ(sim.health(id).reason, "Newton's iteration did not converge in 1 iterations, even on 1/16 of the step");
+    // The whole step, then the first half, its first half ... down to 1/16: five attempts.
+    EXPECT_EQ(sim.counters().newton_failures, 5u);
+    EXPECT_EQ(sim.counters().steps, 0u);
+    EXPECT_TRUE((sim.positions(id) == x).all() && (sim.velocities(id) == v).all());
+  }
+}
+
+// A step too long for the iteration limit converges as halves: counted, not a divergence.
+TEST(Implicit, AStepThatConvergesOnlyInHalvesIsRetriedAndGoesOn) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(stiff_cloth(12, 1e5));
+  Stepping stepping;
+  stepping.method = Method::backward_euler;
+  stepping.substeps = 1;
+  stepping.newton_iterations = 3;
+  sim.set_stepping(stepping);
+  test::run_frames(sim, 30, 1.0 / 60.0);
+  EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+  EXPECT_GT(sim.counters().newton_failures, 0u);
+  EXPECT_GT(sim.counters().steps, 30u);  // the halves are steps of their own
+}
+
+// Pinned particles follow their prescribed motion exactly, a grab pulls its particle to the
+// target, and the cloth's other particles follow, with every implicit method.
+TEST(Implicit, PinsAndGrabsMoveAsPrescribed) {
+  for (Method method : kImplicit) {
+    Simulation sim;
+    const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
+    Stepping stepping;
+    stepping.method = method;
+    stepping.dt = 1.0 / 120.0;
+    sim.set_stepping(stepping);
+    const int corner = sim.pins(id).front().particle;
+    const Vec3 start = sim.positions(id).row(corner).transpose();
+    const Vec3 velocity(0.3, 0.0, -0.2);
+    sim.pin(id, corner, start, velocity);
+    const int grabbed = 5 * 12 + 6;
+    const Vec3 target = sim.positions(id).row(grabbed).transpose().matrix() + Vec3(0.0, 0.0, 0.3);
+    sim.grab(id, grabbed, target);
+    test::run_frames(sim, 60, 1.0 / 60.0);
+    ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+    const Vec3 expected = start + sim.time() * velocity;
+    EXPECT_LT((sim.positions(id).row(corner).transpose().matrix() - expected).norm(), 1e-12) << method_name(method);
+    EXPECT_LT((sim.positions(id).row(grabbed).transpose().matrix() - target).norm(), 0.02) << method_name(method);
+  }
+}
+
+// The same bits on one thread and on two (two bands of rows).
+TEST(Implicit, SameBitsOnAnyThreadCount) {
+  for (Method method : kImplicit) {
+    std::uint64_t hashes[2];
+    ThreadPool pool(2);
+    for (int run = 0; run < 2; ++run) {
+      Simulation sim;
+      ClothSpec spec = stiff_cloth(12, 2e4);
+      spec.forces.wind = {WindModel::aerodynamic, Vec3(0.0, 0.0, 3.0), 0.5};
+      sim.add_cloth(spec);
+      Stepping stepping;
+      stepping.method = method;
+      stepping.substeps = 2;
+      sim.set_stepping(stepping);
+      if (run == 1) sim.set_executor(&pool, 1);
+      test::run_frames(sim, 20, 1.0 / 60.0);
+      hashes[run] = test::state_hash(sim);
+    }
+    EXPECT_EQ(hashes[0], hashes[1]) << method_name(method);
+  }
+}
+
+// Out of range Newton settings are refused with a reason that names them.
+TEST(Implicit, BadNewtonSettingsAreRefused) {
+  Stepping s;
+  s.newton_tolerance = 0.0;
+  EXPECT_EQ(validate(s), "newton_tolerance must be a number in [1e-12, 0.1] m, got 0");
+  s.newton_tolerance = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(validate(s).find("newton_tolerance"), std::string::npos);
+  s = Stepping{};
+  s.newton_iterations = 0;
+  EXPECT_EQ(validate(s), "newton_iterations must be a whole number in [1, 1000], got 0");
+  s.newton_iterations = 1001;
+  EXPECT_NE(validate(s).find("newton_iterations"), std::string::npos);
+  s = Stepping{};
+  s.method = Method::bdf2;
+  EXPECT_EQ(validate(s), "");
+}
+
+}  // namespace
+}  // namespace drape
