@@ -1,6 +1,6 @@
 // Stepping cost of the simulation core.
 //
-// BM_Step/<method>/<n>/threads:<t> steps drape::scenes::hanging_cloth(n) (n x n particles, two
+// BM_Step/<method>/<n>/threads:<t> (the explicit methods) steps drape::scenes::hanging_cloth(n) (n x n particles, two
 // top corners pinned, sleep disabled) on t threads, with the same fixed dt for every method:
 // half of RK4's stable-step estimate for that cloth. One timed iteration is one frame,
 // sim.advance(kStepsPerFrame * dt): that many steps for the fixed-step methods, so the
@@ -23,6 +23,9 @@
 // row's ends), its particle-steps counted over the present particles only: what a cut cloth pays
 // per particle of its own for the lattice it keeps and the weights it multiplies by.
 //
+// BM_ImplicitFrame/<method>/<n> times one frame of the stiff reference cloth at one implicit step
+// per frame (bm_implicit_frame), with its Newton and linear-algebra work per frame as counters.
+//
 // BM_StableStepEstimate/<method>/128 times drape::estimate_stability for the 128 x 128 hanging
 // cloth, which the core runs on every parameter change.
 
@@ -36,6 +39,7 @@
 #include "drape/core/scenes.hpp"
 #include "drape/core/simulation.hpp"
 #include "drape/core/stability.hpp"
+#include "steady_clock.hpp"
 #include "thread_pool.hpp"
 
 namespace {
@@ -138,8 +142,47 @@ void bm_stable_step_estimate(benchmark::State& state, drape::Method method, int 
   state.counters["grid"] = n;
 }
 
+// One frame (1/60 s) of the stiff reference cloth of drape bench precision (1 m, 0.13 kg/m^2,
+// every spring type k = 2e3 N/m at 1 % of critical, pinned at two corners) at one implicit step
+// per frame, from the state after 30 frames, restored every 10 frames. Counters per frame:
+// Newton iterations, factorisations, steps (a step retried in halves counts its halves) and the
+// milliseconds of linear algebra (assembly, factorisation, solves).
+void bm_implicit_frame(benchmark::State& state, drape::Method method, int n) {
+  drape::Simulation sim;
+  const drape::SteadyClock clock;
+  sim.set_clock(&clock);
+  sim.add_cloth(drape::scenes::swinging_cloth(n, 2e3, 0.13 / (static_cast<double>(n) * n), 0.01));
+  sim.set_sleep(drape::SleepSettings{false});
+  drape::Stepping stepping;
+  stepping.method = method;
+  stepping.substeps = 1;
+  sim.set_stepping(stepping);
+  for (int f = 0; f < 30; ++f) sim.advance(1.0 / 60.0);
+  const auto snap = sim.snapshot();
+  sim.reset_counters();
+  int frames = 0;
+  for (auto _ : state) {
+    if (frames % 10 == 0) {
+      state.PauseTiming();
+      sim.restore(*snap);
+      state.ResumeTiming();
+    }
+    sim.advance(1.0 / 60.0);
+    ++frames;
+  }
+  const drape::WorkCounters& c = sim.counters();
+  const auto per_frame = [&](double x) { return benchmark::Counter(x / frames); };
+  state.counters["newton_iterations"] = per_frame(static_cast<double>(c.newton_iterations));
+  state.counters["factorizations"] = per_frame(static_cast<double>(c.factorizations));
+  state.counters["steps"] = per_frame(static_cast<double>(c.steps));
+  state.counters["linear_ms"] = per_frame(1e3 * c.linear_seconds);
+  state.counters["grid"] = n;
+}
+
 void register_benchmarks() {
+  // The explicit methods per particle-step (BM_ImplicitFrame measures the implicit ones per frame).
   for (const drape::Method method : drape::all_methods()) {
+    if (drape::is_implicit(method)) continue;
     const std::string method_name(drape::method_name(method));
     for (const int n : {32, 64, 128, 256}) {
       for (const int threads : {1, 2}) {
@@ -167,7 +210,17 @@ void register_benchmarks() {
       }
     }
   }
+  for (const drape::Method method :
+       {drape::Method::backward_euler, drape::Method::bdf2, drape::Method::implicit_midpoint}) {
+    for (const int n : {16, 32, 64}) {
+      const std::string name = "BM_ImplicitFrame/" + std::string(drape::method_name(method)) + "/" + std::to_string(n);
+      benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
+        bm_implicit_frame(state, method, n);
+      })->Unit(benchmark::kMillisecond);
+    }
+  }
   for (const drape::Method method : drape::all_methods()) {
+    if (drape::is_implicit(method)) continue;  // no estimate to compute
     const std::string name = "BM_StableStepEstimate/" + std::string(drape::method_name(method)) + "/128";
     benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
       bm_stable_step_estimate(state, method, 128);

@@ -172,8 +172,16 @@ std::array<Cost, 3> measure(Method method, int n, bool loaded, double seconds) {
 SuiteResult throughput_suite(const BenchOptions& o) {
   SuiteResult result;
   const std::vector<int> sizes = o.quick ? std::vector<int>{16, 64, 128} : std::vector<int>{16, 32, 64, 128, 256, 512};
-  const std::vector<Method> methods =
-      o.quick ? std::vector<Method>{Method::symplectic_euler, Method::rk4} : all_methods();
+  // The explicit methods: a step of each costs a fixed number of force evaluations, which this
+  // suite measures per particle. (An implicit step's cost is its Newton iterations' and linear
+  // solves', measured by the core benchmark's BM_ImplicitFrame.)
+  std::vector<Method> methods{Method::symplectic_euler, Method::rk4};
+  if (!o.quick) {
+    methods.clear();
+    for (Method m : all_methods()) {
+      if (!is_implicit(m)) methods.push_back(m);
+    }
+  }
   const double seconds = o.quick ? 0.05 : 0.3;  // timed per case and thread count, at least
   progress(o, "throughput: memory bandwidth (triad over 3 x 64 MiB)");
   const double bandwidth[3] = {0.0, triad_bandwidth(1), triad_bandwidth(2)};
