@@ -154,9 +154,17 @@ int run_simulation(const RunOptions& o) {
     std::printf("drape run: scene \"%s\", %zu cloth(s), %ld particles, %s, %d thread(s), %d frames of %.4g s\n",
                 world.scene_name().c_str(), sim.cloth_ids().size(), particles,
                 std::string(method_name(stepping.method)).c_str(), o.threads, frames, frame);
-    for (ClothId id : sim.cloth_ids())
-      std::printf("  cloth %d: %d x %d, stable-step estimate %.3e s (omega_max %.1f rad/s)\n", id, sim.model(id).nx,
-                  sim.model(id).ny, sim.stability(id).stable_dt, sim.stability(id).omega_max);
+    for (ClothId id : sim.cloth_ids()) {
+      const StabilityEstimate& estimate = sim.stability(id);
+      char limit[64];  // an implicit method has none
+      if (std::isfinite(estimate.stable_dt)) {
+        std::snprintf(limit, sizeof limit, "%.3e s", estimate.stable_dt);
+      } else {
+        std::snprintf(limit, sizeof limit, "none (implicit method)");
+      }
+      std::printf("  cloth %d: %d x %d, stable-step estimate %s (omega_max %.1f rad/s)\n", id, sim.model(id).nx,
+                  sim.model(id).ny, limit, estimate.omega_max);
+    }
   }
   json summary{{"scene", world.scene_name()},
                {"method", method_name(stepping.method)},
