@@ -32,8 +32,8 @@ struct Oscillator {
     stepping.method = method;
     stepping.dt = dt;
     stepping.tolerance = tolerance;
-    stepping.newton_tolerance =
-        1e-13;  // the implicit methods' iteration: one update each step, the spring being linear
+    // The implicit methods' iteration at its tightest (one update a step: the spring is linear).
+    stepping.newton_tolerance = 1e-12;
     sim.set_stepping(stepping);
   }
   double offset() const { return sim.positions(id)(1, 0) - kRest; }  // x - L0, m
