@@ -314,8 +314,8 @@ std::vector<Field> integrator_fields() {
           number("tolerance", "m", "dopri5: error allowed per step", 1e-12, 1e-1, false, "1e-6"),
           integer("max_substeps", "cap on steps per frame", 1, 1e6, "100000"),
           number("newton_tolerance", "m",
-                 "implicit methods: largest position defect of a particle at which Newton's iteration stops", 1e-12,
-                 1e-1, false, "1e-6"),
+                 "implicit methods: Newton's iteration stops when no particle's position defect, or update, is larger",
+                 1e-12, 1e-1, false, "1e-6"),
           integer("newton_iterations", "implicit methods: Newton iterations before a step is retried in halves", 1,
                   1000, "20")};
 }

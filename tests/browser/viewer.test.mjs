@@ -254,3 +254,35 @@ test('the round tablecloth drapes over the round table, drawn from its own verti
   await page.mouse.up();
   await waitFor(page, () => !window.drape.state.cloths[0].pinned.some((p) => p.target), null, 'the release');
 });
+
+test('an implicit method chosen in the panel steps the cloth, and the status shows its Newton work', async () => {
+  // The nail scene (32 x 32) at one BDF2 step per frame.
+  await page.getByLabel('scene', { exact: true }).selectOption('nail');
+  await waitFor(page, () => window.drape.state.scene === 'nail', null, 'the nail scene');
+  // The method first: one RK4 step a frame would diverge (and pause the world).
+  await page.getByLabel('method', { exact: true }).selectOption('bdf2');
+  await control('auto substeps').uncheck();
+  await enter('substeps', 1);
+  await enter('Newton iterations', 30);
+  await waitFor(page, () => {
+    const s = window.drape.state.integrator;
+    return s.method === 'bdf2' && s.newton_iterations === 30 && s.substeps === 1 && !window.drape.state.paused;
+  }, null, 'BDF2 at one step per frame and its iteration limit in the server state');
+  // Stats of a frame stepped by BDF2: Newton's iterations and solve time, shown in the status.
+  const seen = await waitFor(page, () => {
+    const s = window.drape.latestStats;
+    return s && s.newton && s.newton.iterations > 0 && { newton: s.newton, text: document.getElementById('newton').textContent };
+  }, null, 'Newton work in the stats');
+  assert.ok(seen.newton.solve_ms > 0, `solve time ${seen.newton.solve_ms}`);
+  assert.match(seen.text, /^\d+\.\d iterations, \d+\.\d\d ms solve per frame/);
+  // The cloth goes on: frames keep coming, and it is not declared diverged.
+  const first = await page.evaluate(() => window.drape.counters.lastFrame);
+  await waitFor(page, (f) => window.drape.counters.lastFrame >= f + 10, first, '10 frames stepped by BDF2');
+  assert.equal(await page.evaluate(() => window.drape.latestStats.divergences), 0);
+  await screenshot('9-bdf2');
+  await page.getByLabel('method', { exact: true }).selectOption('rk4');
+  await control('auto substeps').check();
+  await waitFor(page, () => window.drape.state.integrator.method === 'rk4' && window.drape.state.integrator.substeps === 'auto',
+    null, 'RK4 in auto substeps again');
+  await waitFor(page, () => document.getElementById('newton').textContent === '–', null, 'the Newton row emptied');
+});

@@ -90,10 +90,30 @@ class Bench(unittest.TestCase):
         rk4 = [r for r in runs if r["scene"] == "swing" and r["method"] == "rk4" and r["status"] == "ok"]
         for coarse, fine in zip(rk4[-3:], rk4[-2:]):
             self.assertAlmostEqual(coarse["max_error_m"] / fine["max_error_m"], 16.0, delta=4.0)
-        # Every target is reached on the smooth scenes, by some method.
+        # Every target is reached on the smooth soft scenes, by some method.
         for row in suite["tables"]["precision_targets"]:
-            if row["scene"] != "drape":
+            if row["scene"] in ("swing", "gust"):
                 self.assertNotEqual(row["cheapest"], "-", row)
+        # The implicit methods on the swing, from one step per 0.01 s frame to eight (short of
+        # their asymptotic orders, which the core's convergence test measures): each one's error
+        # falls with every halving of the step, and the second-order methods' stay below
+        # backward Euler's at every step.
+        implicit = {m: sorted((r for r in runs if r["scene"] == "swing" and r["method"] == m), key=lambda r: -r["dt_s"])
+                    for m in ("backward_euler", "bdf2", "implicit_midpoint")}
+        for method, rows in implicit.items():
+            errors = [r["max_error_m"] for r in rows]
+            self.assertEqual(len(errors), 4, method)
+            self.assertEqual(errors, sorted(errors, reverse=True), method)
+        for method in ("bdf2", "implicit_midpoint"):
+            for second, first in zip(implicit[method], implicit["backward_euler"]):
+                self.assertLess(second["max_error_m"], first["max_error_m"], (method, second["dt_s"]))
+        # The stiff cloth: the implicit methods step it at one step per frame without diverging.
+        stiff = [r for r in runs if r["scene"].startswith("stiff_")]
+        self.assertTrue(stiff)
+        for method in ("backward_euler", "bdf2", "implicit_midpoint"):
+            coarsest = max((r for r in stiff if r["method"] == method), key=lambda r: r["dt_s"])
+            self.assertAlmostEqual(coarsest["dt_s"], 1 / 60, delta=1e-9)
+            self.assertNotEqual(coarsest["status"], "diverged", coarsest)
 
     def test_stability(self):
         suite, files = self.run_suite("stability")
@@ -111,9 +131,24 @@ class Bench(unittest.TestCase):
                 lo, hi = band[row["method"]]
                 self.assertGreaterEqual(row["omega_exact_h"], lo * theory[row["method"]])
                 self.assertLessEqual(row["omega_exact_h"], hi * theory[row["method"]])
-        auto, control = suite["tables"]["stability_stress"]
+        # The implicit methods: stable at every step up to a frame, in every cell of the grid.
+        cells = {(r["k_N_m"], r["mass_kg"]) for r in suite["tables"]["stability"]}
+        implicit = suite["tables"]["stability_implicit"]
+        self.assertEqual({(r["method"], r["k_N_m"], r["mass_kg"]) for r in implicit},
+                         {(m, k, mass) for m in ("backward_euler", "bdf2", "implicit_midpoint") for k, mass in cells})
+        for row in implicit:
+            if row["method"] != "implicit_midpoint":
+                self.assertEqual(row["steps_stable"], row["steps_tried"], row)
+        # The midpoint rule: reported, and any Newton failure it has is recovered, never silent.
+        self.assertEqual(suite["figures"]["implicit_midpoint_unstable_cells"],
+                         sum(1 for r in implicit if r["method"] == "implicit_midpoint" and r["steps_stable"] < r["steps_tried"]))
+        auto, midpoint, control = suite["tables"]["stability_stress"]
+        self.assertEqual(midpoint["mode"], "auto, implicit midpoint")
+        self.assertGreater(midpoint["scenes"], 0)
+        self.assertEqual(midpoint["recovered"], midpoint["divergences_detected"])
+        self.assertEqual(midpoint["undetected"], 0)
         self.assertEqual((auto["mode"], auto["divergences_detected"], auto["undetected"]), ("auto", 0, 0))
-        self.assertGreaterEqual(auto["scenes"], 200)
+        self.assertGreaterEqual(auto["scenes"] + midpoint["scenes"], 200)
         self.assertEqual(control["scenes_diverged"], control["scenes"])
         self.assertEqual(control["recovered"], control["divergences_detected"])
         self.assertEqual(control["undetected"], 0)

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "discrete_gradient.hpp"
 #include "drape/core/accelerations.hpp"
 #include "drape/core/scenes.hpp"
 #include "jacobian.hpp"
@@ -49,7 +50,7 @@ TEST(Implicit, MatrixIsTheForcesJacobian) {
     detail::LatticeSystem system;
     system.shape(model.nx, model.ny, {});  // every particle an unknown, absent ones too
     system.begin(std::vector<char>(n, 0), model.mass);
-    detail::assemble_step_matrix(model, x, beta, nullptr, system);
+    detail::assemble_step_matrix(model, x, beta, nullptr, false, system);
     const Eigen::SparseMatrix<double> full = system.lower().selfadjointView<Eigen::Lower>();
     const Eigen::MatrixXd a(full);
 
@@ -87,6 +88,51 @@ TEST(Implicit, MatrixIsTheForcesJacobian) {
     const double scale = a.cwiseAbs().maxCoeff();
     EXPECT_LT((a - expected).cwiseAbs().maxCoeff(), 1e-6 * scale) << (cut ? "disc" : "whole");
   }
+}
+
+// The midpoint rule's matrix: M - beta^2 d/dx_m of its springs' discrete-gradient forces
+// (discrete_gradient.hpp) with the step's start held, against central differences, where the
+// midpoint has moved off the start and the discrete gradient differs from the midpoint force:
+// a cloth stretched by 3 % from a start stretched by 1 %. (Where a spring also turns over the
+// step, the exact Jacobian is not symmetric and the matrix is its approximation, jacobian.cpp.)
+TEST(Implicit, MidpointMatrixIsTheDiscreteGradientsJacobian) {
+  const ClothSpec spec = scenes::swinging_cloth(5, 1e3, 1e-3, 0.0);
+  const ClothModel model = make_cloth_model(spec);
+  const int n = model.particle_count();
+  const Field3 start = initial_positions(spec) * 1.01;
+  Field3 mid = initial_positions(spec) * 1.03;
+  mid.col(1) += 0.2;  // and moved out of the plane
+  const Field3 v = Field3::Zero(n, 3);
+  const double beta = 0.01;
+  detail::LatticeSystem system;
+  system.shape(model.nx, model.ny, {});
+  system.begin(std::vector<char>(n, 0), model.mass);
+  detail::assemble_step_matrix(model, mid, beta, &start, false, system);
+  const Eigen::MatrixXd a(Eigen::SparseMatrix<double>(system.lower().selfadjointView<Eigen::Lower>()));
+  const auto forces = [&](const Field3& xm, Field3& out) {
+    accelerations(model, xm, v, out);
+    detail::add_discrete_gradient(model, start, xm, out);
+  };
+  Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(3 * n, 3 * n);
+  Field3 plus, minus;
+  const double eps = 1e-7;
+  for (int q = 0; q < n; ++q) {
+    for (int c = 0; c < 3; ++c) {
+      Field3 xs = mid;
+      xs(q, c) += eps;
+      forces(xs, plus);
+      xs(q, c) -= 2 * eps;
+      forces(xs, minus);
+      for (int p = 0; p < n; ++p) {
+        for (int r = 0; r < 3; ++r) {
+          expected(3 * p + r, 3 * q + c) -=
+              beta * beta * model.particle_mass(p) * (plus(p, r) - minus(p, r)) / (2 * eps);
+        }
+      }
+    }
+  }
+  for (int p = 0; p < n; ++p) expected.block<3, 3>(3 * p, 3 * p) += model.particle_mass(p) * Mat3::Identity();
+  EXPECT_LT((a - expected).cwiseAbs().maxCoeff(), 1e-6 * a.cwiseAbs().maxCoeff());
 }
 
 // --- cloths ---

@@ -510,7 +510,8 @@ class Client:
         backward_euler, bdf2, implicit_midpoint; dt: largest step, s; auto_dt: cap steps at
         safety * stable_dt (the implicit methods have no cap); substeps: steps per frame or
         ``"auto"``; tolerance: dopri5's error per step, m; max_substeps: cap on steps per frame;
-        newton_tolerance: the implicit methods' largest position defect per particle, m;
+        newton_tolerance: the implicit methods' Newton iteration stops when no particle's
+        position defect, or update, is larger, m;
         newton_iterations: their Newton iterations before a step is retried in halves.
         """
         return await self.command(

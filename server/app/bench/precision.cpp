@@ -1,7 +1,8 @@
 // The precision suite: run time against error (a work-precision diagram).
 //
 // Each reference scene is integrated over a horizon on which its motion is smooth, by every
-// method at a sweep of fixed steps h (and of tolerances for dopri5). The reference solution is
+// method at a sweep of fixed steps h (and of tolerances for dopri5); the implicit methods from
+// one step per frame (the quick run sweeps them on the swing and the stiff scene only). The reference solution is
 // RK4 at a much smaller step h_ref; Richardson extrapolation bounds its own error by
 // |x(h_ref) - x(2 h_ref)| / (2^p - 1) (p = 4 where the motion is smooth, p = 1 with contact), and
 // only errors at least 100 times that bound are plotted or fitted. The observed order of a
@@ -27,16 +28,33 @@ struct ReferenceScene {
   int frames = 20;       // advance() calls over the horizon: strain is sampled once per frame
   bool smooth = true;    // no contact: RK4 keeps its order
   std::function<ClothId(Simulation&)> build;
+  bool implicit_in_quick = false;  // the quick run sweeps the implicit methods here too
 };
 
-std::vector<ReferenceScene> reference_scenes() {
+// The stiff reference cloth: 1 m square at 0.13 kg/m^2 (a polyester tablecloth), every spring
+// type of stiffness k and damping ratio 0.01, released level from two corners to swing for 1 s.
+// k_text names k in the scene's name, "2e3" for k = 2e3 N/m.
+ReferenceScene stiff_scene(int n, double k, const std::string& k_text, bool implicit_in_quick) {
+  return {"stiff_" + k_text + "_" + std::to_string(n),
+          std::to_string(n) + " x " + std::to_string(n) + " cloth of 1 m, 0.13 kg/m^2, k = " + k_text +
+              " N/m, damping ratio 0.01, swinging from two pins for 1 s",
+          1.0,
+          60,
+          true,
+          [n, k](Simulation& sim) { return sim.add_cloth(scenes::swinging_cloth(n, k, 0.13 / (double(n) * n), 0.01)); },
+          implicit_in_quick};
+}
+
+std::vector<ReferenceScene> reference_scenes(bool quick) {
   std::vector<ReferenceScene> scenes;
   scenes.push_back({"swing", "32 x 32 cloth, k = 1e3 N/m, m = 1e-3 kg, damping ratio 0.01, swinging from two pins", 0.2,
-                    20, true, [](Simulation& sim) {
+                    20, true,
+                    [](Simulation& sim) {
                       const ClothId id = sim.add_cloth(scenes::swinging_cloth(32, 1e3, 1e-3, 0.01));
                       scenes::perturb(sim, id, 1e-3);
                       return id;
-                    }});
+                    },
+                    true});
   scenes.push_back({"gust", "24 x 24 canvas cloth hanging from its top corners, damped, hit by a 4 m/s gust", 0.2, 20,
                     true, [](Simulation& sim) {
                       ClothSpec spec = scenes::hanging_cloth(24);
@@ -55,6 +73,14 @@ std::vector<ReferenceScene> reference_scenes() {
                       sim.add_obstacle(sphere);
                       return id;
                     }});
+  // Stiff cloth, where the explicit methods' stable step falls as sqrt(m / k) and the implicit
+  // ones have none (the quick run: the softer at 16 x 16 only).
+  if (quick) {
+    scenes.push_back(stiff_scene(16, 2e3, "2e3", true));
+  } else {
+    scenes.push_back(stiff_scene(32, 2e3, "2e3", true));
+    scenes.push_back(stiff_scene(32, 1e5, "1e5", true));
+  }
   return scenes;
 }
 
@@ -153,16 +179,20 @@ SuiteResult precision_suite(const BenchOptions& o) {
     return std::map<Method, std::vector<int>>{{Method::explicit_euler, doubling(64, 1024 * top)},
                                               {Method::symplectic_euler, doubling(32, 512 * top)},
                                               {Method::velocity_verlet, doubling(32, 512 * top)},
-                                              {Method::rk4, doubling(16, 128 * top)}};
+                                              {Method::rk4, doubling(16, 128 * top)},
+                                              // From one step per frame; the quick run to 8.
+                                              {Method::backward_euler, doubling(1, o.quick ? 8 : 128)},
+                                              {Method::bdf2, doubling(1, o.quick ? 8 : 128)},
+                                              {Method::implicit_midpoint, doubling(1, o.quick ? 8 : 128)}};
   }();
   const std::vector<double> tolerances =
       o.quick ? std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
               : std::vector<double>{1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
   const int reference_steps = o.quick ? 2048 : 8192;  // per frame
-  const std::vector<double> target_errors{1e-2, 1e-4, 1e-6, 1e-8};
+  const std::vector<double> target_errors{1e-2, 5e-3, 1e-3, 1e-4, 1e-6, 1e-8};
 
   nlohmann::json figures = nlohmann::json::object();
-  for (const ReferenceScene& scene : reference_scenes()) {
+  for (const ReferenceScene& scene : reference_scenes(o.quick)) {
     const double frame = scene.horizon / scene.frames;
     progress(o, "precision %s: reference, RK4 at %d and %d steps per frame", scene.name.c_str(), reference_steps,
              reference_steps / 2);
@@ -172,8 +202,10 @@ SuiteResult precision_suite(const BenchOptions& o) {
     const double reference_error = distance_stats(reference.x, half.x).first / (std::pow(2.0, p) - 1.0);
 
     std::vector<Point> points;
-    for (const auto& [method, ns] : steps_per_frame)
+    for (const auto& [method, ns] : steps_per_frame) {
+      if (is_implicit(method) && o.quick && !scene.implicit_in_quick) continue;
       for (int n : ns) points.push_back({method, frame / n, {}});
+    }
     for (double tol : tolerances) points.push_back({Method::dopri5, tol, {}});
     for (std::size_t k = 0; k < points.size(); ++k) {
       Point& pt = points[k];

@@ -9,11 +9,16 @@
 //    symplectic Euler and velocity Verlet, with omega_max the finite cloth's exact highest
 //    frequency. Explicit Euler is unstable for undamped springs at every h: it is run at 1 % of
 //    RK4's estimate and must be found unstable.
+//    The implicit methods have no limit: in every cell backward Euler and BDF2 must pass the
+//    same two criteria at every step from a frame (1/60 s) down to 1/64 of it. The midpoint rule
+//    is run and reported alike, not checked: where omega_max h >> 1 its Newton iteration can
+//    fail from the random start even on 1/16 of the step (the cloth is then reported diverged).
 // 2. Random stress: many random scenes (sizes, per-spring materials and masses, fabrics that
 //    buckle or not, pins, wind, obstacles, moving obstacles, grabs, and large parameter jumps in
-//    mid-run) in auto-substep mode, with every
-//    method but explicit Euler (unstable for undamped springs: no step makes it safe). The core
-//    must detect no divergence (the auto step keeps every method stable), and an independent
+//    mid-run) in auto-substep mode, with every method but explicit Euler (unstable for undamped
+//    springs: no step makes it safe), the implicit ones at one step per frame. The core
+//    must detect no divergence (the auto step keeps every method stable; the midpoint rule's
+//    scenes are tallied apart, and each divergence must be recovered), and an independent
 //    check after every frame (non-finite values, speed, strain) must find none the core missed.
 
 #include <algorithm>
@@ -31,6 +36,7 @@ namespace drape::bench {
 namespace {
 
 constexpr int kBisectionCloth = 16;  // particles per side
+constexpr double kFrame = 1.0 / 60.0;  // s
 
 ClothSpec free_cloth(double k, double mass) {
   ClothSpec spec = scenes::swinging_cloth(kBisectionCloth, k, mass, 0.0);
@@ -58,6 +64,12 @@ ClothId add_displaced_cloth(Simulation& sim, const ClothSpec& spec, const Field3
   stepping.dt = h;
   stepping.auto_dt = false;
   stepping.tolerance = 1e-1;  // dopri5: the loosest, so that the step stays at its cap h
+  // Implicit methods: Newton's iteration solves to a millionth of the start's displacement (at
+  // least 1e-12 m, the tightest allowed). A step's velocity error is up to tolerance / h: at
+  // 1e-10 m on the highest mode's 1e-6 m start and h = 1/960 s that was 0.3 % of its speed each
+  // step, and BDF2's energy grew 47 % in 100 steps; 1e-12 m on the random 7e-4 m start is below
+  // what the iteration can resolve on the stiffest cloth.
+  stepping.newton_tolerance = std::max(1e-12, 1e-6 * displacement.abs().maxCoeff());
   sim.set_stepping(stepping);
   return id;
 }
@@ -81,6 +93,7 @@ bool stays_stable(const ClothSpec& spec, const NormalMode& top, Method method, d
     double early = 0.0, late = 0.0;
     for (int step = 0; step < steps; ++step) {  // every step: the mode's energy oscillates within a few
       sim.advance(h);
+      if (sim.health(id).diverged) return false;  // an implicit step that never converged
       const double e = oscillation_energy(sim, id);
       // A fast instability saturates (nonlinearly) within the first tenth: caught against the start.
       if (!std::isfinite(e) || e > 1e3 * start) return false;
@@ -100,6 +113,7 @@ bool stays_stable(const ClothSpec& spec, const NormalMode& top, Method method, d
   const double start = oscillation_energy(sim, id);
   for (int c = 0; c < checks; ++c) {
     sim.advance(h * steps / checks);
+    if (sim.health(id).diverged) return false;
     const double e = oscillation_energy(sim, id);
     if (!std::isfinite(e) || e > 1e3 * start || sim.max_strain(id) > 1.0) return false;
   }
@@ -254,8 +268,11 @@ void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
     if (placed) sim.add_obstacle(o);
   }
   Stepping stepping;
-  const Method methods[] = {Method::symplectic_euler, Method::velocity_verlet, Method::rk4, Method::dopri5};
-  stepping.method = methods[pick(4)];
+  const Method methods[] = {Method::symplectic_euler, Method::velocity_verlet, Method::rk4,
+                            Method::dopri5,           Method::backward_euler,  Method::bdf2,
+                            Method::implicit_midpoint};
+  stepping.method = methods[pick(7)];
+  if (is_implicit(stepping.method)) stepping.dt = kFrame;  // their auto step is dt: one a frame
   stepping.tolerance = log_uniform(rng, 1e-8, 1e-3);
   sim.set_stepping(stepping);
   sim.set_sleep(SleepSettings{pick(2) == 0});
@@ -399,22 +416,72 @@ SuiteResult stability_suite(const BenchOptions& o) {
                explicit_euler_always_unstable,
                explicit_euler_always_unstable ? "unstable in every cell" : "stable somewhere");
 
+  // The implicit methods in every cell at every step from a frame down to 1/64 of it (fewer steps
+  // than the explicit bisection: each is a Newton solve, and they are not near a limit).
+  const std::vector<double> implicit_steps =
+      o.quick ? std::vector<double>{kFrame, kFrame / 16.0}
+              : std::vector<double>{kFrame, kFrame / 4.0, kFrame / 16.0, kFrame / 64.0};
+  const int implicit_step_count = o.quick ? 100 : 200;
+  Table unconditional{
+      "stability_implicit",
+      "stability: the implicit methods on the undamped free 16 x 16 cloth at steps from 1/60 s down to 1/" +
+          std::to_string(static_cast<int>(std::lround(kFrame / implicit_steps.back())) * 60) + " s",
+      {{"method"}, {"k_N_m", 3}, {"mass_kg", 3}, {"steps_tried"}, {"steps_stable"}, {"largest_unstable_s", 4}}};
+  // Unstable method-cells: backward Euler and BDF2 (a check), the midpoint rule (reported).
+  int damped_failures = 0, midpoint_failures = 0;
+  std::string first_damped_failure, first_midpoint_failure;
+  cell = 0;
+  for (double k : stiffnesses)
+    for (double m : masses) {
+      ++cell;
+      const ClothSpec spec = free_cloth(k, m);
+      const NormalMode top{unit_mode.omega * std::sqrt(k / m), unit_mode.shape};
+      for (Method method : {Method::backward_euler, Method::bdf2, Method::implicit_midpoint}) {
+        progress(o, "stability: k = %g N/m, m = %g kg, %s (cell %d/%zu)", k, m,
+                 std::string(method_name(method)).c_str(), cell, stiffnesses.size() * masses.size());
+        int stable = 0;
+        double largest_unstable = NAN;
+        for (double h : implicit_steps) {
+          if (stays_stable(spec, top, method, h, implicit_step_count)) {
+            ++stable;
+          } else if (!(largest_unstable >= h)) {
+            largest_unstable = h;
+          }
+        }
+        if (stable < static_cast<int>(implicit_steps.size())) {
+          const bool midpoint = method == Method::implicit_midpoint;
+          if ((midpoint ? midpoint_failures : damped_failures)++ == 0)
+            (midpoint ? first_midpoint_failure : first_damped_failure) =
+                std::string(method_name(method)) + " at k = " + format_number(k, 3) +
+                " N/m, m = " + format_number(m, 3) + " kg, h = " + format_number(largest_unstable, 4) + " s";
+        }
+        unconditional.add({std::string(method_name(method)), k, m, static_cast<long>(implicit_steps.size()),
+                           static_cast<long>(stable), largest_unstable});
+      }
+    }
+  const std::size_t damped_cells = 2 * stiffnesses.size() * masses.size();
+  result.check("backward Euler and BDF2 are stable at every step up to a frame in every cell", damped_failures == 0,
+               damped_failures == 0
+                   ? std::to_string(damped_cells) + " method-cells stable at every step"
+                   : std::to_string(damped_failures) + " unstable (first: " + first_damped_failure + ")");
+
   // The random stress run: each scene in auto-substep mode, and (every tenth) the same scene
   // again as a control, awake and stepped with RK4 at 10 times its stable-step estimate, which
   // must diverge and be caught: zero detections in auto mode mean something only if the
   // detector works.
-  const int scenes = o.quick ? 200 : 2000;
+  const int scenes = o.quick ? 200 : 10000;
   const int frames = 20;
-  const double frame = 1.0 / 60.0;
+  const double frame = kFrame;
   struct Tally {
     long scenes = 0, frames = 0, steps = 0, detected = 0, recovered = 0, undetected = 0, scenes_detected = 0;
     std::string first_detected, first_undetected;
     int first_quiet = -1;  // the first scene without a detected divergence
-  } auto_mode, control;
-  auto run_scene = [&](int s, bool forced, Tally& t) {
+  } auto_mode, midpoint_mode, control;  // midpoint_mode: the auto-mode scenes of the midpoint rule
+  auto run_scene = [&](int s, bool forced, Tally& given) {
     std::mt19937_64 rng(1000003ull * static_cast<unsigned long long>(s) + 17);
     Simulation sim;
     build_stress_scene(rng, sim);
+    Tally& t = !forced && sim.stepping().method == Method::implicit_midpoint ? midpoint_mode : given;
     double frame_length = frame;  // s
     const int jump_frame = std::uniform_int_distribution<int>(3, frames - 3)(rng);
     if (forced) {
@@ -461,7 +528,8 @@ SuiteResult stability_suite(const BenchOptions& o) {
     if (s % 10 == 0) run_scene(s, true, control);
   }
   Table stress{"stability_stress",
-               "stability: random scenes, 20 frames each (auto: auto-substep mode, one large change in mid-run; "
+               "stability: random scenes, 20 frames each (auto: auto-substep mode, one large change in mid-run, "
+               "the implicit methods at one step per frame, the midpoint rule's scenes on a row of their own; "
                "control: RK4 at 10x the stable-step estimate)",
                {{"mode"},
                 {"scenes"},
@@ -472,11 +540,14 @@ SuiteResult stability_suite(const BenchOptions& o) {
                 {"recovered"},
                 {"undetected"},
                 {"first"}}};
-  for (const auto& [mode, t] : {std::pair<std::string, const Tally&>{"auto", auto_mode}, {"control", control}})
+  for (const auto& [mode, t] : {std::pair<std::string, const Tally&>{"auto", auto_mode},
+                                {"auto, implicit midpoint", midpoint_mode},
+                                {"control", control}})
     stress.add({mode, t.scenes, t.frames, t.steps, t.scenes_detected, t.detected, t.recovered, t.undetected,
                 !t.first_undetected.empty() ? t.first_undetected
                                             : (t.first_detected.empty() ? std::string("-") : t.first_detected)});
-  result.check("random stress: no divergence in auto-substep mode", auto_mode.detected == 0,
+  result.check("random stress: no divergence in auto-substep mode (every method but the implicit midpoint rule)",
+               auto_mode.detected == 0,
                std::to_string(auto_mode.detected) + " detected" +
                    (auto_mode.first_detected.empty() ? "" : " (first: " + auto_mode.first_detected + ")"));
   result.check("random stress: every control scene's divergence detected and recovered",
@@ -484,20 +555,31 @@ SuiteResult stability_suite(const BenchOptions& o) {
                std::to_string(control.scenes_detected) + " of " + std::to_string(control.scenes) + " scenes caught, " +
                    std::to_string(control.recovered) + " of " + std::to_string(control.detected) + " recovered" +
                    (control.first_quiet < 0 ? "" : " (first missed: scene " + std::to_string(control.first_quiet) + ")"));
-  result.check("random stress: no undetected divergence", auto_mode.undetected + control.undetected == 0,
-               std::to_string(auto_mode.undetected + control.undetected) +
-                   (auto_mode.first_undetected.empty() ? "" : " (first: " + auto_mode.first_undetected + ")"));
+  const long undetected = auto_mode.undetected + midpoint_mode.undetected + control.undetected;
+  const std::string first_undetected =
+      !auto_mode.first_undetected.empty() ? auto_mode.first_undetected : midpoint_mode.first_undetected;
+  result.check("random stress: no undetected divergence", undetected == 0,
+               std::to_string(undetected) + (first_undetected.empty() ? "" : " (first: " + first_undetected + ")"));
+  result.check("random stress: every divergence of the implicit midpoint rule recovered",
+               midpoint_mode.recovered == midpoint_mode.detected,
+               std::to_string(midpoint_mode.detected) + " detected in " +
+                   std::to_string(midpoint_mode.scenes_detected) + " of " + std::to_string(midpoint_mode.scenes) +
+                   " scenes, " + std::to_string(midpoint_mode.recovered) + " recovered" +
+                   (midpoint_mode.first_detected.empty() ? "" : " (first: " + midpoint_mode.first_detected + ")"));
   result.figures = {{"estimate_over_bisected_min", worst_ratio_low},
+                    {"implicit_midpoint_unstable_cells", midpoint_failures},
                     {"estimate_over_unstable_max", worst_ratio_high},
                     {"stress",
                      {{"scenes", auto_mode.scenes},
                       {"detected", auto_mode.detected},
-                      {"undetected", auto_mode.undetected + control.undetected},
+                      {"undetected", undetected},
+                      {"midpoint_scenes", midpoint_mode.scenes},
+                      {"midpoint_detected", midpoint_mode.detected},
                       {"control_scenes", control.scenes},
                       {"control_caught", control.scenes_detected},
                       {"control_recovered", control.recovered},
                       {"control_detected", control.detected}}}};
-  result.tables = {std::move(limits), std::move(stress)};
+  result.tables = {std::move(limits), std::move(unconditional), std::move(stress)};
   return result;
 }
 

@@ -13,6 +13,10 @@ namespace {
 constexpr double kRefreshContraction = 0.25;
 // An update that grows |r| is halved at most this many times.
 constexpr int kMostHalvings = 4;
+// The farthest an update moves a particle, in lattice spacings (the smaller of the two): a
+// spring turned by a move of 0.2 of its length has turned by 11 degrees, where its linearised
+// direction is off by 2 %; beyond that Newton's model of the forces is not to be trusted.
+constexpr double kMostReachPerSpacing = 0.2;
 
 // One step's stage equation: w = w_hat + beta a(x_hat + beta w, w), its pins seen at `tau` into
 // the step; `formula` is the method whose x' and v' follow from w (BDF2 without a usable last
@@ -80,6 +84,11 @@ Residual residual(const StepContext& ctx, Workspace& ws, const Stage& stage, dou
 
 double seconds(const Clock* clock) { return clock ? clock->seconds() : 0.0; }
 
+ImplicitOutcome converged_after(const StepContext& ctx, int iterations) {
+  ctx.counters.newton_iterations += static_cast<std::uint64_t>(iterations);
+  return ImplicitOutcome::converged;
+}
+
 // Newton's iteration on the stage equation (implicit.hpp).
 ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& stage, double t0, const Field3& v,
                             const StepHistory& history, const NewtonSettings& newton) {
@@ -99,27 +108,45 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
   bool refresh = true;
   for (int it = 0;; ++it) {
     if (!std::isfinite(now.defect) || !std::isfinite(now.norm2)) return ImplicitOutcome::non_finite;
-    if (now.defect <= newton.tolerance || it == newton.iterations) {
+    if (now.defect <= newton.tolerance) return converged_after(ctx, it);
+    if (it == newton.iterations) {
       ctx.counters.newton_iterations += static_cast<std::uint64_t>(it);
-      return now.defect <= newton.tolerance ? ImplicitOutcome::converged : ImplicitOutcome::not_converged;
+      return ImplicitOutcome::not_converged;
     }
     const double started = seconds(ctx.clock);
     if (refresh) {
-      b.system.begin(b.fixed, ctx.model.mass);
+      // The exact A; where it is indefinite, the projected one (its update is then no wild
+      // jump along a direction of negative curvature).
       const bool gradient = stage.formula == Method::implicit_midpoint;
-      assemble_step_matrix(ctx.model, b.xs, stage.beta, gradient ? stage.x_start : nullptr, b.system);
-      if (!b.system.factor()) return ImplicitOutcome::not_converged;
-      ++ctx.counters.factorizations;
+      for (const bool projected : {false, true}) {
+        b.system.begin(b.fixed, ctx.model.mass);
+        assemble_step_matrix(ctx.model, b.xs, stage.beta, gradient ? stage.x_start : nullptr, projected, b.system);
+        const bool factored = b.system.factor();
+        ++ctx.counters.factorizations;
+        if (factored && !b.system.indefinite()) break;
+        if (projected) return ImplicitOutcome::not_converged;
+      }
     }
     b.system.solve(b.rhs);  // now Newton's update
     ++ctx.counters.linear_solves;
     ctx.counters.linear_seconds += seconds(ctx.clock) - started;
+    double largest = 0.0;  // m/s: the update's largest component
     for (int p = 0; p < n; ++p) {
       const int u = b.system.unknown(p);
-      for (int c = 0; c < 3; ++c) b.delta(p, c) = b.fixed[p] ? 0.0 : b.rhs[3 * u + c];
+      for (int c = 0; c < 3; ++c) {
+        b.delta(p, c) = b.fixed[p] ? 0.0 : b.rhs[3 * u + c];
+        if (!std::isfinite(b.delta(p, c))) return ImplicitOutcome::non_finite;
+        largest = std::max(largest, std::abs(b.delta(p, c)));
+      }
+    }
+    if (stage.beta * largest <= newton.tolerance) {  // the update moves no particle farther
+      b.w += b.delta;
+      return converged_after(ctx, it + 1);
     }
     b.w_last = b.w;
-    double fraction = 1.0;
+    // The update, shortened to the reach (a trust region), then halved while it grows |r|.
+    const double reach = kMostReachPerSpacing * std::min(ctx.model.cell_u, ctx.model.cell_v);
+    double fraction = stage.beta * largest > reach ? reach / (stage.beta * largest) : 1.0;
     Residual next;
     for (int halving = 0;; ++halving) {
       b.w = b.w_last + fraction * b.delta;

@@ -23,16 +23,28 @@
 // (m/s): multiplied by the masses M, its Jacobian is A = M - beta dF/dv - beta^2 dF/dx
 // (jacobian.hpp), and each iteration solves A delta = -M r (lattice_system.hpp). It stops when
 // every free particle's position defect beta |r_p| (m, largest component) is at most the
-// tolerance: the stage equation then holds to within the tolerance, as a position. The
+// tolerance (the stage equation then holds to within the tolerance, as a position), or when an
+// update moves no free particle by more than it, beta |delta_p| <= tol (the update is taken).
+// The second is needed on stiff cloth at large steps: there beta |r_p| cannot fall below its
+// round-off, about (beta^2 k / m) eps |x| (1e-9 m at k = 1e6 N/m, m = 1e-4 kg, h = 1/60 s),
+// while the update, the distance to the linearised equation's solution, reaches 1e-16 m. The
 // iteration starts from the velocity at the stage's time extrapolated along the last step, or,
 // for the midpoint rule, from the last step's midpoint velocity (v + v_prev) / 2: its stiff
 // modes ring undamped, v flipping sign from step to step, and only that guess follows them.
+// A is the exact Jacobian where that is positive definite, and the projected one (jacobian.hpp)
+// where its factorisation has a negative pivot: there the exact update jumps along directions
+// of negative curvature, by metres in a 1 ms step of a silk cloth pressed against a box.
 // A is refactored at the first iteration and after any iteration that shrank |r| (the norm
 // |r|^2 = sum_p m_p |r_p|^2 over free particles) by less than kRefreshContraction; otherwise the
 // last factorisation is reused (the simplified Newton iteration: the same solution, each
 // iteration cheaper). With the exact A, Newton's update is a descent direction for |r|^2
 // (d/ds |r(w + s delta)|^2 = -2 |r|^2 at s = 0), so an update that grows |r| is halved, up to
-// kMostHalvings times.
+// kMostHalvings times. Before that, an update that would move a particle farther than
+// kMostReachPerSpacing lattice spacings (beta |delta_p|, largest component) is shortened to
+// that reach, a trust region for the linearised springs' directions: on the stiff reference
+// cloth at one step per frame it saves 10-50 % of backward Euler's and BDF2's work and most
+// of their halved steps (a compressed spring's negative transverse stiffness makes A nearly
+// singular, and the full update then flings particles by tens of centimetres).
 
 #include "drape/core/integrator.hpp"
 #include "stepper.hpp"

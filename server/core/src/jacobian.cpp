@@ -10,7 +10,8 @@
 namespace drape::detail {
 namespace {
 
-void add_springs(const ClothModel& m, const Field3& x, const Field3* start, double beta, LatticeSystem& system) {
+void add_springs(const ClothModel& m, const Field3& x, const Field3* start, double beta, bool projected,
+                 LatticeSystem& system) {
   const double beta2 = beta * beta;
   for_each_spring(m, [&](const SpringFamily& fam, int p, int q, double w) {
     const Vec3 d = (x.row(q) - x.row(p)).transpose().matrix();
@@ -30,6 +31,10 @@ void add_springs(const ClothModel& m, const Field3& x, const Field3* start, doub
       const SpringTension t = spring_tension(fam, length);
       across = t.value / length;
       along = t.slope;
+    }
+    if (projected) {
+      along = std::max(along, 0.0);
+      across = std::max(across, 0.0);
     }
     const Mat3 parallel = n * n.transpose();
     const Mat3 block =
@@ -84,12 +89,12 @@ void add_aero(const ClothModel& m, const Field3& x, double beta, LatticeSystem& 
 }  // namespace
 
 void assemble_step_matrix(const ClothModel& m, const Field3& x, double beta, const Field3* discrete_gradient_start,
-                          LatticeSystem& system) {
+                          bool projected, LatticeSystem& system) {
   const double drag = m.forces.damping + viscous_coefficient(m);  // kg/s, per unit share
   for (int p = 0; p < m.particle_count(); ++p) {
     system.add(p, p, (m.particle_mass(p) + beta * drag * m.share(p)) * Mat3::Identity());
   }
-  add_springs(m, x, discrete_gradient_start, beta, system);
+  add_springs(m, x, discrete_gradient_start, beta, projected, system);
   add_bending(m, beta, system);
   add_aero(m, x, beta, system);
 }

@@ -14,9 +14,11 @@ namespace drape::detail {
 //   or the buckling law, lattice_kernel.hpp) and damping c:
 //     dF_p/dx_q = w (T'(L) n n^T + T / L (I - n n^T)),   dF_p/dv_q = w c n n^T,
 //   as the pair block beta^2 w (T' n n^T + T / L (I - n n^T)) + beta w c n n^T. A compressed
-//   spring (T < 0) makes its transverse term negative, and A may then be indefinite: it is kept,
-//   because without it Newton's update is no descent direction where a stiff cloth is compressed
-//   (its transverse stiffness there outweighs the masses) and the iteration stalls. Left out is
+//   spring (T < 0) makes its transverse term negative, and A may then be indefinite: it is kept
+//   where A stays positive definite, because without it Newton's update is no descent direction
+//   where a stiff cloth is compressed (its transverse stiffness there outweighs the masses) and
+//   the iteration stalls; where it makes A indefinite, the iteration takes the projected A
+//   (`projected` below), whose update is no jump along a direction of negative curvature. Left out is
 //   the damping force's change with the spring's direction (zero at rest, non-symmetric): it
 //   only slows convergence, the residual being exact.
 // - a bending triple of weight w (linear): w (beta^2 K + beta c) B^T B with B = (1, -2, 1).
@@ -28,7 +30,10 @@ namespace drape::detail {
 // With discrete_gradient_start (the step's start positions), the springs' forces are the
 // midpoint rule's discrete gradient (discrete_gradient.hpp) and their blocks its Jacobian, taken
 // symmetric (a buckling spring's: the plain midpoint's).
+// With `projected`, every spring's T' and T / L are clamped at zero: A is then positive
+// definite, the Jacobian of a cloth whose compressed springs resist nothing. The iteration
+// takes it where the exact A is indefinite (implicit.hpp).
 void assemble_step_matrix(const ClothModel& model, const Field3& x, double beta, const Field3* discrete_gradient_start,
-                          LatticeSystem& system);
+                          bool projected, LatticeSystem& system);
 
 }  // namespace drape::detail

@@ -50,6 +50,8 @@ class LatticeSystem {
   }
   // Factors the values (numerically; the analysis is the shape's). False if a pivot vanishes.
   bool factor();
+  // Whether the last factorisation has a negative pivot: A is then indefinite.
+  bool indefinite() const { return m_ldlt->vectorD().minCoeff() < 0.0; }
   // Solves A y = b (3 unknowns(), entry 3 unknown(p) + c) with the last factorisation, in place.
   void solve(Eigen::VectorXd& b) const;
   int unknowns() const { return m_unknowns; }        // present particles

@@ -113,6 +113,14 @@ void note_row_speeds(const FreeSpans& spans, int nx, const MutableFieldView& v, 
 
 namespace {
 
+// The sink of an evaluation that keeps its accelerations: row j of each component into a
+// (n x 3).
+auto row_store(Field3& a, int nx) {
+  return [out = mutable_view(a), nx](int j, const double* const* row) {
+    for (int c = 0; c < 3; ++c) std::copy(row[c], row[c] + nx, out.c[c] + static_cast<long>(j) * nx);
+  };
+}
+
 // Runs the force kernel on the state (x, v) over every band; sink(j, a) receives each row's
 // accelerations a[c][i], i in [0, nx).
 template <class Sink>
@@ -304,9 +312,7 @@ void step_euler(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, dou
 void step_verlet(const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h) {
   const int nx = ctx.model.nx;
   const MutableFieldView acc = mutable_view(ws.accel);
-  auto store = [&](int j, const double* const* a) {
-    for (int c = 0; c < 3; ++c) std::copy(a[c], a[c] + nx, acc.c[c] + static_cast<long>(j) * nx);
-  };
+  auto store = row_store(ws.accel, nx);
   if (!ws.accel_valid) evaluate(ctx, ws, x, v, store);
   // The drift keeps x' and v_pred only; the kick recovers v_half = v_pred - h/2 a0 from the
   // carried a0 before it overwrites it with a', so that no third field is written.
@@ -361,11 +367,7 @@ constexpr double kE[kStages] = {71.0 / 57600.0,      0.0,          -71.0 / 16695
 }  // namespace
 
 void evaluate_accelerations(const StepContext& ctx, Workspace& ws, const Field3& x, const Field3& v, Field3& a) {
-  const int nx = ctx.model.nx;
-  const MutableFieldView out = mutable_view(a);
-  auto store = [&](int j, const double* const* row) {
-    for (int c = 0; c < 3; ++c) std::copy(row[c], row[c] + nx, out.c[c] + static_cast<long>(j) * nx);
-  };
+  auto store = row_store(a, ctx.model.nx);
   evaluate(ctx, ws, x, v, store);
 }
 
@@ -421,14 +423,8 @@ TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& 
   std::fill(ws.row_updates.begin(), ws.row_updates.end(), 0L);  // a rejected try updates nothing
   // Stage s runs on X_s = x + h sum_m a_sm V_m, V_s = v + h sum_m a_sm A_m, with V_0 = v, and
   // stores its accelerations in stage_a[s]; the last stage is the new state (FSAL).
-  const auto store_accel = [&](int s) {
-    MutableFieldView out = mutable_view(ws.stage_a[s]);
-    return [out, nx](int j, const double* const* a) {
-      for (int c = 0; c < 3; ++c) std::copy(a[c], a[c] + nx, out.c[c] + static_cast<long>(j) * nx);
-    };
-  };
   if (!ws.fsal_valid) {
-    auto sink = store_accel(0);
+    auto sink = row_store(ws.stage_a[0], nx);
     evaluate(ctx, ws, x, v, sink);
   }
   ws.stage_v[0] = v;
@@ -460,7 +456,7 @@ TrialStep step_dopri5(const StepContext& ctx, Workspace& ws, Field3& x, Field3& 
       if (s == kStages - 1) ws.row_updates[begin / nx] += end - begin;  // the new state
     });
     place_pins(ctx, ws.xs, ws.stage_v[s], kC[s] * h);
-    auto sink = store_accel(s);
+    auto sink = row_store(ws.stage_a[s], nx);
     evaluate(ctx, ws, ws.xs, ws.stage_v[s], sink);
   }
   // Error estimate e = h sum_m (b_m - b_hat_m) k_m, scaled by tol (1 + |y|), RMS over every

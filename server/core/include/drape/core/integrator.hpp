@@ -44,9 +44,9 @@ struct Stepping {
                               // steps (FrameReport::substeps_capped), dopri5 reports divergence
   // Implicit methods: Newton's iteration on the stage equation stops once every free particle's
   // position defect (its step's residual, as a position: implicit.hpp) is at most
-  // newton_tolerance; a step whose iteration has not got there after newton_iterations
-  // iterations is retried as two half steps, and so on down to 1/16 of it, before the cloth is
-  // declared diverged.
+  // newton_tolerance, or once an update moves no free particle by more; a step whose iteration
+  // has not got there after newton_iterations iterations is retried as two half steps, and so
+  // on down to 1/16 of it, before the cloth is declared diverged.
   double newton_tolerance = 1e-6;  // m, in [1e-12, 1e-1]
   int newton_iterations = 20;      // in [1, 1000]
 };
