@@ -55,7 +55,7 @@ echo "== AddressSanitizer + UBSan tests =="
 # whose hanging corners fold and are searched for self-contact every step, no longer keeps 60
 # frames/s, which the client's streaming test assumes; the server's own paths run sanitized in
 # the C++ server and process tests.
-heavy='Determinism\.ImplicitGoldenHashIsIndependentOfThreadsAndBands|Convergence\.ImplicitMethodsHaveTheirOrder|Collisions\.ImplicitMethodsDropOntoASphereAndTheGround|Implicit\.(StableAtOneStepPerFrameOnAVeryStiffCloth|TheMidpointRuleKeepsTheEnergyOfAnUndampedCloth)|ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging'
+heavy='Determinism\.ImplicitGoldenHashIsIndependentOfThreadsAndBands|Convergence\.ImplicitMethodsHaveTheirOrder|Collisions\.(ImplicitMethodsDropOntoASphereAndTheGround|ImplicitMethodsAtOneStepPerFrameLandOnAThinBoxNotThroughIt)|Implicit\.(StableAtOneStepPerFrameOnAVeryStiffCloth|TheMidpointRuleKeepsTheEnergyOfAnUndampedCloth)|ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --preset asan -j2 -E "$paced|$heavy" -LE 'web|browser|container|bench|python'
 

@@ -25,7 +25,7 @@ target_link_libraries(drape_bench_report PUBLIC nlohmann_json::nlohmann_json)
 drape_target_defaults(drape_bench_report)
 
 add_executable(drape main.cpp run_command.cpp serve_command.cpp health_command.cpp bench/bench_command.cpp
-                     bench/contact.cpp bench/drape_test.cpp bench/fabric.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/stream.cpp
+                     bench/contact.cpp bench/drape_test.cpp bench/fabric.cpp bench/precision.cpp bench/skip.cpp bench/stability.cpp bench/stability_stress.cpp bench/stream.cpp
                      bench/throughput.cpp)
 target_link_libraries(drape PRIVATE drape_runtime drape_intersections drape_bench_report drape_ws drape_ws_client drape::asio CLI11::CLI11)
 target_compile_definitions(drape PRIVATE DRAPE_WEB_DIR="${DRAPE_WEB_DIR}" DRAPE_SCENE_DIR="${DRAPE_SCENE_DIR}"

@@ -19,14 +19,19 @@ double deepest(const Simulation& sim, ClothId id, const Obstacle& o) {
   return worst;
 }
 
-// Drops a horizontal 24 x 24 cloth from y = 0.6 m onto an obstacle below it and checks every
-// frame that no particle is inside. Returns the lowest particle height at the end.
-double drop_onto(const Obstacle& obstacle, Method method = Method::rk4) {
-  Simulation sim;
-  ClothSpec spec = scenes::swinging_cloth(24, 800.0, 1e-3, 0.05);
+// A horizontal 1 m cloth of n x n particles at y = 0.6 m, free to fall.
+ClothSpec falling_cloth(int n) {
+  ClothSpec spec = scenes::swinging_cloth(n, 800.0, 1e-3, 0.05);
   spec.pins = PinPreset::none;
   spec.origin = {-0.5, 0.6, 0.5};
-  const ClothId id = sim.add_cloth(spec);
+  return spec;
+}
+
+// Drops a 24 x 24 falling_cloth() onto an obstacle below it and checks every frame that no
+// particle is inside. Returns the lowest particle height at the end.
+double drop_onto(const Obstacle& obstacle, Method method = Method::rk4) {
+  Simulation sim;
+  const ClothId id = sim.add_cloth(falling_cloth(24));
   sim.add_obstacle(obstacle);
   Stepping stepping;
   stepping.method = method;
@@ -106,6 +111,104 @@ TEST(Collisions, ACylinderPushesOutThroughTheNearerOfItsSideAndItsCaps) {
   EXPECT_NE(validate(c).find("half_height"), std::string::npos);
 }
 
+TEST(Collisions, AParticleCarriedPastTheMiddleOfAThinBoxOrTableComesOutWhereItCameIn) {
+  Obstacle slab;
+  slab.shape = ObstacleShape::box;
+  slab.half_extents = {0.5, 0.02, 0.5};
+  // From above to below the middle: the nearest face is the bottom, the way in the top.
+  const Vec3 above(0.1, 0.05, 0.0), past(0.1, -0.01, 0.0);
+  ASSERT_TRUE(penetration(slab, past));
+  EXPECT_EQ(penetration(slab, past)->normal, Vec3(0.0, -1.0, 0.0));
+  const auto in = penetration(slab, above, slab, past, true);
+  ASSERT_TRUE(in);
+  EXPECT_EQ(in->normal, Vec3(0.0, 1.0, 0.0));
+  EXPECT_NEAR(in->depth, 0.03, 1e-15);
+  EXPECT_NEAR((in->surface - Vec3(0.1, 0.02, 0.0)).norm(), 0.0, 1e-15);
+  // Inside at the start already: the nearest face, as without the path.
+  const auto deep = penetration(slab, Vec3(0.1, 0.001, 0.0), slab, past, true);
+  ASSERT_TRUE(deep);
+  EXPECT_EQ(deep->normal, Vec3(0.0, -1.0, 0.0));
+  EXPECT_NEAR(deep->depth, 0.01, 1e-15);
+  // Through the box within the step, out below it: held at the top all the same, as deep as
+  // it got behind it, when paths through count (the implicit methods' steps); past its side,
+  // no contact.
+  EXPECT_FALSE(penetration(slab, above, slab, Vec3(0.1, -0.03, 0.0), false));
+  const auto through = penetration(slab, above, slab, Vec3(0.1, -0.03, 0.0), true);
+  ASSERT_TRUE(through);
+  EXPECT_EQ(through->normal, Vec3(0.0, 1.0, 0.0));
+  EXPECT_NEAR(through->depth, 0.05, 1e-15);
+  EXPECT_NEAR((through->surface - Vec3(0.1, 0.02, 0.0)).norm(), 0.0, 1e-15);
+  EXPECT_FALSE(penetration(slab, Vec3(0.6, 0.05, 0.0), slab, Vec3(0.6, -0.03, 0.0), true));
+  // The same through a ball.
+  Obstacle ball;
+  ball.shape = ObstacleShape::sphere;
+  ball.radius = 0.05;
+  const auto shot = penetration(ball, Vec3(0.0, 0.1, 0.0), ball, Vec3(0.0, -0.1, 0.0), true);
+  ASSERT_TRUE(shot);
+  EXPECT_NEAR((shot->normal - Vec3::UnitY()).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(shot->depth, 0.15, 1e-15);
+  EXPECT_FALSE(penetration(ball, Vec3(0.06, 0.1, 0.0), ball, Vec3(0.06, -0.1, 0.0), true));
+  // A box that rose 4 cm onto a particle at rest: its motion is taken out, so the particle came
+  // in through the top although it is nearer the bottom.
+  Obstacle was = slab;
+  was.center.y() = -0.04;
+  const Vec3 still(0.1, -0.005, 0.0);
+  const auto lifted = penetration(was, still, slab, still, true);
+  ASSERT_TRUE(lifted);
+  EXPECT_EQ(lifted->normal, Vec3(0.0, 1.0, 0.0));
+  EXPECT_NEAR(lifted->depth, 0.025, 1e-15);
+  // A table top: in through its side just under the top (nearest is the cap), and through its
+  // cap past its middle (nearest is the bottom cap).
+  const Obstacle table = cylinder(Vec3::Zero(), 0.5, 0.1);
+  const auto side = penetration(table, Vec3(0.6, 0.08, 0.0), table, Vec3(0.45, 0.08, 0.0), true);
+  ASSERT_TRUE(side);
+  EXPECT_NEAR((side->normal - Vec3::UnitX()).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(side->depth, 0.05, 1e-15);
+  EXPECT_NEAR((side->surface - Vec3(0.5, 0.08, 0.0)).norm(), 0.0, 1e-15);
+  const auto cap = penetration(table, Vec3(0.2, 0.15, 0.0), table, Vec3(0.2, -0.03, 0.0), true);
+  ASSERT_TRUE(cap);
+  EXPECT_EQ(cap->normal, Vec3(0.0, 1.0, 0.0));
+  EXPECT_NEAR(cap->depth, 0.13, 1e-15);
+}
+
+// A cloth falls 0.6 m onto a box 3 cm thick at one implicit step per frame: it arrives at
+// 3.4 m/s, 5.7 cm a step, so that its particles would end a step below the box's middle or
+// past the box altogether. None goes through: the middle of the cloth lies flat on the top,
+// hardly stretched, with its edges hanging over.
+TEST(Collisions, ImplicitMethodsAtOneStepPerFrameLandOnAThinBoxNotThroughIt) {
+  Obstacle slab;
+  slab.shape = ObstacleShape::box;
+  slab.half_extents = {0.3, 0.015, 0.3};
+  for (Method method : {Method::backward_euler, Method::bdf2}) {
+    Simulation sim;
+    const int n = 24;
+    const ClothId id = sim.add_cloth(falling_cloth(n));
+    sim.add_obstacle(slab);
+    Stepping stepping;
+    stepping.method = method;
+    stepping.dt = 1.0 / 60.0;
+    sim.set_stepping(stepping);
+    double worst = 0.0, most_strain = 0.0;
+    for (int frame = 0; frame < 60; ++frame) {
+      sim.advance(1.0 / 60.0);
+      ASSERT_FALSE(sim.health(id).diverged) << method_name(method) << ": " << sim.health(id).reason;
+      worst = std::max(worst, deepest(sim, id, slab));
+      if (frame >= 30) most_strain = std::max(most_strain, sim.max_strain(id));
+    }
+    EXPECT_LT(worst, 1e-9) << method_name(method);
+    EXPECT_LT(most_strain, 0.06) << method_name(method);
+    const Field3& x = sim.positions(id);
+    for (int j = 6; j < n - 6; ++j) {  // the middle, |x|, |z| < 0.24 m: on the top
+      for (int i = 6; i < n - 6; ++i) {
+        EXPECT_GE(x(j * n + i, 1), 0.015 - 1e-9) << method_name(method) << ": (" << i << ", " << j << ")";
+        EXPECT_LT(x(j * n + i, 1), 0.03) << method_name(method) << ": (" << i << ", " << j << ")";
+      }
+    }
+    EXPECT_LT(x.col(1).minCoeff(), 0.01) << method_name(method);  // the edges hang over
+    EXPECT_GT(sim.counters().contact_rounds, 0u) << method_name(method);
+  }
+}
+
 TEST(Collisions, ClothDroppedOntoTheGroundLiesOnIt) {
   Obstacle ground;
   ground.shape = ObstacleShape::plane;
@@ -113,7 +216,8 @@ TEST(Collisions, ClothDroppedOntoTheGroundLiesOnIt) {
   EXPECT_NEAR(drop_onto(ground), 0.1, 1e-9);
 }
 
-// The implicit methods resolve contacts after each step as the explicit ones do.
+// The implicit methods hold what touches an obstacle inside their steps, and resolve contacts
+// after each step as the explicit ones do.
 TEST(Collisions, ImplicitMethodsDropOntoASphereAndTheGround) {
   Obstacle ball;
   ball.shape = ObstacleShape::sphere;

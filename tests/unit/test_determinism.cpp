@@ -99,9 +99,9 @@ TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) { expect_golden_ever
 // The implicit methods on the same scene at four steps per frame (where the explicit ones need
 // about 70).
 const test::Golden kImplicitGolden[] = {
-    {Method::backward_euler, 0xf7f5d4057df2ceebull},
-    {Method::bdf2, 0x239cbb1da51cb968ull},
-    {Method::implicit_midpoint, 0xd6c870b282ae50f3ull},
+    {Method::backward_euler, 0x4e2aeff11e385a32ull},
+    {Method::bdf2, 0x94b53ad74c7aea90ull},
+    {Method::implicit_midpoint, 0xf541a689ca7eac35ull},
 };
 
 std::uint64_t run_implicit_scene(Method method, Executor* executor) {

@@ -90,6 +90,42 @@ TEST(Implicit, MatrixIsTheForcesJacobian) {
   }
 }
 
+// A particle held on a contact plane (LatticeSystem::hold): the solution y of the filtered
+// system has no part along the plane's normal n, and A y - b (A unfiltered) vanishes at every
+// other particle and is along n at the held one: y is the solution of A y = b + lambda n
+// restricted to the plane, the obstacle's reaction lambda n taking up the rest.
+TEST(Implicit, AHeldParticleMovesOnlyInItsContactPlane) {
+  ClothSpec spec = test::flat_sheet(6, 5, 0.5, 0.4);
+  spec.fabric = *fabric_preset("cotton");
+  const ClothModel model = make_cloth_model(spec);
+  Field3 x = initial_positions(spec) * 1.01;
+  for (int p = 0; p < model.particle_count(); ++p) x(p, 2) = 0.003 * std::sin(1.7 * p);
+  const int n = model.particle_count();
+  const double beta = 0.01;
+  detail::LatticeSystem system;
+  system.shape(model.nx, model.ny, {});
+  system.begin(std::vector<char>(n, 0), model.mass);
+  detail::assemble_step_matrix(model, x, beta, nullptr, false, system);
+  const Eigen::MatrixXd a(Eigen::SparseMatrix<double>(system.lower().selfadjointView<Eigen::Lower>()));
+  const int held = 13;
+  const Vec3 normal = Vec3(0.3, 1.0, -0.2).normalized();
+  system.begin(std::vector<char>(n, 0), model.mass);
+  system.hold(held, normal);
+  detail::assemble_step_matrix(model, x, beta, nullptr, false, system);
+  ASSERT_TRUE(system.factor());
+  Eigen::VectorXd b(3 * n);
+  for (int k = 0; k < 3 * n; ++k) b[k] = std::cos(0.37 * k);
+  b.segment<3>(3 * held) -= normal.dot(b.segment<3>(3 * held)) * normal;  // no part along n
+  Eigen::VectorXd y = b;
+  system.solve(y);
+  EXPECT_LT(std::abs(normal.dot(y.segment<3>(3 * held))), 1e-12 * y.norm());
+  Eigen::VectorXd defect = a * y - b;
+  const double reaction = normal.dot(defect.segment<3>(3 * held));
+  EXPECT_GT(std::abs(reaction), 1e-3 * b.norm());  // the plane does take something up
+  defect.segment<3>(3 * held) -= reaction * normal;
+  EXPECT_LT(defect.cwiseAbs().maxCoeff(), 1e-10 * b.norm());
+}
+
 // The midpoint rule's matrix: M - beta^2 d/dx_m of its springs' discrete-gradient forces
 // (discrete_gradient.hpp) with the step's start held, against central differences, where the
 // midpoint has moved off the start and the discrete gradient differs from the midpoint force:

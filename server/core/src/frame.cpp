@@ -153,20 +153,64 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
 
 // An implicit method's step of h, starting t_start into the frame; false (the cloth diverged,
 // its state as before the step) if its Newton iteration never converged or the state is not
-// finite.
+// finite. The obstacles act inside the step (implicit.hpp): the particles the last step's
+// contacts pushed are held on their contact planes, and a particle the solution puts inside an
+// obstacle is held on the plane of the face it came in by (a nanometre inside it, so that the
+// contact pass after the step finds it touching) and the step solved again, up to
+// kMostContactRounds times; what is still inside after that is left to the contact pass.
 bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start) {
   const detail::NewtonSettings newton{stepping.newton_tolerance, stepping.newton_iterations};
-  switch (detail::step_implicit(stepping.method, context(e), e.ws, e.data.x, e.data.v, h, newton, e.data.history)) {
-    case detail::ImplicitOutcome::converged:
-      return true;
-    case detail::ImplicitOutcome::not_converged:
-      return diverge(e.data, t_start,
-                     "Newton's iteration did not converge in " + std::to_string(stepping.newton_iterations) +
-                         " iterations, even on 1/16 of the step");
-    case detail::ImplicitOutcome::non_finite:
-      return diverge(e.data, t_start, "non-finite state");
+  ClothData& d = e.data;
+  planes.clear();
+  for (const auto& [p, normal] : e.held) {
+    if (p < d.x.rows()) planes.push_back({p, normal, normal.dot(d.x.row(p).matrix().transpose())});
   }
-  return false;
+  placed.clear();
+  placed_before.clear();
+  for (const auto& [id, o] : obstacles) {
+    placed.push_back(moved(o, t_start + h));
+    placed_before.push_back(moved(o, t_start));
+  }
+  const detail::StepHistory before = d.history;
+  for (int round = 0;; ++round) {
+    switch (detail::step_implicit(stepping.method, context(e), e.ws, d.x, d.v, h, newton, planes, d.history)) {
+      case detail::ImplicitOutcome::converged:
+        break;
+      case detail::ImplicitOutcome::not_converged:
+        return diverge(d, t_start,
+                       "Newton's iteration did not converge in " + std::to_string(stepping.newton_iterations) +
+                           " iterations, even on 1/16 of the step");
+      case detail::ImplicitOutcome::non_finite:
+        return diverge(d, t_start, "non-finite state");
+    }
+    if (round == kMostContactRounds || !hold_entered(e)) return true;
+    d.x = e.ws.x_out;  // the state before the step, to take it again
+    d.v = e.ws.v_out;
+    d.history = before;
+    ++counters.contact_rounds;
+  }
+}
+
+// Appends to `planes` each free particle not on one yet that the step has put inside an
+// obstacle, or through it: the plane of the face it came in by, kHoldDepth inside (the step
+// puts it on the plane to round-off). True if there were any.
+bool Simulation::World::hold_entered(ClothEntry& e) {
+  const ClothData& d = e.data;
+  const std::size_t had = planes.size();
+  held_now.assign(d.x.rows(), 0);
+  for (const detail::ContactPlane& plane : planes) held_now[plane.particle] = 1;
+  for (const Pin& pin : d.pins) held_now[pin.particle] = 1;  // not unknowns
+  for (int p = 0; p < d.model.particle_count(); ++p) {
+    if (held_now[p] || !d.model.present(p)) continue;
+    for (std::size_t k = 0; k < placed.size(); ++k) {
+      const Vec3 x = d.x.row(p).transpose();
+      const auto hit = penetration(placed_before[k], e.ws.x_out.row(p).transpose(), placed[k], x, true);
+      if (!hit) continue;
+      planes.push_back({p, hit->normal, hit->normal.dot(hit->surface) - kHoldDepth});
+      break;
+    }
+  }
+  return planes.size() > had;
 }
 
 // dopri5: every member tries the smallest step any of them proposes; if one rejects it, those

@@ -27,6 +27,7 @@ void Simulation::World::resolve_obstacles(ClothEntry& e, double h, double t_end)
   const int ny = d.model.ny;
   const int bands = static_cast<int>(e.bands.size());
   placed.clear();
+  placed_before.clear();
   culled.clear();
   bool any_touch = false;
   if (!obstacles.empty()) {
@@ -44,6 +45,7 @@ void Simulation::World::resolve_obstacles(ClothEntry& e, double h, double t_end)
       const Obstacle now = moved(o, t_end);
       const bool cull = skips.obstacle_culling && !may_touch(now, box);
       placed.push_back(now);
+      placed_before.push_back(moved(o, t_end - h));
       culled.push_back(cull);
       any_touch = any_touch || !cull;
       if (cull) ++counters.obstacles_culled;
@@ -108,6 +110,7 @@ bool Simulation::World::check_step(ClothEntry& e, double t_end) {
 }
 
 // Pushes the free particles of rows [r0, r1) out of the obstacles (`placed`, in id order),
+// each through the face it came in by over the step (penetration(), obstacle.hpp),
 // counting tests and contacts in r. A culled obstacle cannot hold a particle that is still
 // inside the cloth's box, only one that an earlier contact of this pass has moved: it is
 // tested then, so that culling changes nothing.
@@ -123,10 +126,11 @@ void Simulation::World::resolve_contacts(ClothEntry& e, double h, int r0, int r1
           const Obstacle& o = placed[k];
           ++r.tests;
           const Vec3 position = d.x.row(p).transpose();
-          if (auto hit = penetration(o, position)) {
+          const Vec3 before = e.ws.x_out.row(p).transpose();  // at the step's start
+          if (auto hit = penetration(placed_before[k], before, o, position, false)) {
             Vec3 x = position;
             Vec3 u = d.v.row(p).transpose();
-            detail::resolve_contact(o, *hit, e.ws.x_out.row(p).transpose(), h, x, u);
+            detail::resolve_contact(o, *hit, before, h, x, u);
             d.x.row(p) = x.transpose().array();
             d.v.row(p) = u.transpose().array();
             ++r.contacts;

@@ -17,6 +17,9 @@ constexpr int kMostHalvings = 4;
 // spring turned by a move of 0.2 of its length has turned by 11 degrees, where its linearised
 // direction is off by 2 %; beyond that Newton's model of the forces is not to be trusted.
 constexpr double kMostReachPerSpacing = 0.2;
+// A step whose solution has the obstacles pulling held particles is solved again without them,
+// at most this many times.
+constexpr int kMostReleaseRounds = 3;
 
 // One step's stage equation: w = w_hat + beta a(x_hat + beta w, w), its pins seen at `tau` into
 // the step; `formula` is the method whose x' and v' follow from w (BDF2 without a usable last
@@ -65,17 +68,23 @@ Residual residual(const StepContext& ctx, Workspace& ws, const Stage& stage, dou
   for (int p = 0; p < ctx.model.particle_count(); ++p) {
     const int u = b.system.unknown(p);
     if (u < 0) continue;  // absent
+    if (b.fixed[p]) {
+      for (int c = 0; c < 3; ++c) b.rhs[3 * u + c] = 0.0;
+      continue;
+    }
     const double mass = ctx.model.particle_mass(p);
+    Vec3 r;
+    for (int c = 0; c < 3; ++c) r[c] = b.w(p, c) - b.w_hat(p, c) - stage.beta * b.a(p, c);
+    if (b.hold_of[p] >= 0) {  // the obstacle takes up the part along n: r on the plane
+      ImplicitBuffers::Hold& hold = b.holds[b.hold_of[p]];
+      hold.push = hold.normal.dot(r);
+      r -= hold.push * hold.normal;
+    }
     for (int c = 0; c < 3; ++c) {
-      if (b.fixed[p]) {
-        b.rhs[3 * u + c] = 0.0;
-        continue;
-      }
-      const double r = b.w(p, c) - b.w_hat(p, c) - stage.beta * b.a(p, c);
-      largest = std::max(largest, std::abs(r));
-      if (!std::isfinite(r)) largest = r;  // max() drops NaN
-      out.norm2 += mass * r * r;
-      b.rhs[3 * u + c] = -mass * r;
+      largest = std::max(largest, std::abs(r[c]));
+      if (!std::isfinite(r[c])) largest = r[c];  // max() drops NaN
+      out.norm2 += mass * r[c] * r[c];
+      b.rhs[3 * u + c] = -mass * r[c];
     }
   }
   out.defect = stage.beta * largest;
@@ -89,13 +98,10 @@ ImplicitOutcome converged_after(const StepContext& ctx, int iterations) {
   return ImplicitOutcome::converged;
 }
 
-// Newton's iteration on the stage equation (implicit.hpp).
-ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& stage, double t0, const Field3& v,
-                            const StepHistory& history, const NewtonSettings& newton) {
-  ImplicitBuffers& b = ws.implicit;
-  const int n = ctx.model.particle_count();
-  // The first guess: the velocity at the stage's time tau, extrapolated along the last step's
-  // change, v + tau / h_prev (v - v_prev); without a last step, v.
+// The first guess: the velocity at the stage's time tau, extrapolated along the last step's
+// change, v + tau / h_prev (v - v_prev); without a last step, v. A held particle's part along
+// its normal is the speed that keeps it on its plane (and stays so: updates have none).
+void first_guess(const Stage& stage, const Field3& v, const StepHistory& history, ImplicitBuffers& b) {
   b.w = b.w_hat;
   if (history.h > 0.0) {
     if (stage.formula == Method::implicit_midpoint) {
@@ -104,6 +110,19 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
       b.w = v + (stage.tau / history.h) * (v - history.v);
     }
   }
+  for (const ImplicitBuffers::Hold& hold : b.holds) {
+    const Vec3 w = b.w.row(hold.particle).transpose();
+    b.w.row(hold.particle) += ((hold.speed - hold.normal.dot(w)) * hold.normal).transpose().array();
+  }
+}
+
+// Newton's iteration on the stage equation (implicit.hpp), from first_guess() or, if `resume`,
+// from the iterate in b.w.
+ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& stage, double t0, const Field3& v,
+                            const StepHistory& history, const NewtonSettings& newton, bool resume) {
+  ImplicitBuffers& b = ws.implicit;
+  const int n = ctx.model.particle_count();
+  if (!resume) first_guess(stage, v, history, b);
   Residual now = residual(ctx, ws, stage, t0);
   bool refresh = true;
   for (int it = 0;; ++it) {
@@ -120,6 +139,7 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
       const bool gradient = stage.formula == Method::implicit_midpoint;
       for (const bool projected : {false, true}) {
         b.system.begin(b.fixed, ctx.model.mass);
+        for (const ImplicitBuffers::Hold& hold : b.holds) b.system.hold(hold.particle, hold.normal);
         assemble_step_matrix(ctx.model, b.xs, stage.beta, gradient ? stage.x_start : nullptr, projected, b.system);
         const bool factored = b.system.factor();
         ++ctx.counters.factorizations;
@@ -136,8 +156,13 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
       for (int c = 0; c < 3; ++c) {
         b.delta(p, c) = b.fixed[p] ? 0.0 : b.rhs[3 * u + c];
         if (!std::isfinite(b.delta(p, c))) return ImplicitOutcome::non_finite;
-        largest = std::max(largest, std::abs(b.delta(p, c)));
       }
+      if (b.hold_of[p] >= 0) {  // exactly on the plane (the solve leaves round-off along n)
+        const Vec3& normal = b.holds[b.hold_of[p]].normal;
+        const Vec3 d = b.delta.row(p).transpose();
+        b.delta.row(p) -= (normal.dot(d) * normal).transpose().array();
+      }
+      for (int c = 0; c < 3; ++c) largest = std::max(largest, std::abs(b.delta(p, c)));
     }
     if (stage.beta * largest <= newton.tolerance) {  // the update moves no particle farther
       b.w += b.delta;
@@ -159,14 +184,36 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
   }
 }
 
+// Lets go of the held particles the obstacle would have to pull onto its plane by more than the
+// tolerance, beta n . r < -tol (its push beta n . r, m, is what the plane takes up of the stage
+// equation); true if there were any, to be solved again without them.
+bool release_pulled(ImplicitBuffers& b, double beta, double tolerance) {
+  const auto pulled = [&](const ImplicitBuffers::Hold& hold) { return beta * hold.push < -tolerance; };
+  if (std::none_of(b.holds.begin(), b.holds.end(), pulled)) return false;
+  b.holds.erase(std::remove_if(b.holds.begin(), b.holds.end(), pulled), b.holds.end());
+  std::fill(b.hold_of.begin(), b.hold_of.end(), -1);
+  for (std::size_t k = 0; k < b.holds.size(); ++k) b.hold_of[b.holds[k].particle] = static_cast<int>(k);
+  return true;
+}
+
 // One step of h starting t0 into the step the pins' positions are at; (x, v) and the history
 // change only if it converges.
 ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
                          double t0, const NewtonSettings& newton, StepHistory& history) {
   ImplicitBuffers& b = ws.implicit;
   const Stage stage = set_up(method, h, history, x, v, b);
-  const ImplicitOutcome outcome = solve_stage(ctx, ws, stage, t0, v, history, newton);
-  if (outcome != ImplicitOutcome::converged) return outcome;
+  // A held particle ends the step on its plane, n . x' = d: with x' = x_hat + beta w (backward
+  // Euler, BDF2) or x + h w (the midpoint rule, x_hat = x), n . w = (d - n . x_hat) / beta or / h.
+  const double ahead = stage.formula == Method::implicit_midpoint ? h : stage.beta;  // s
+  for (ImplicitBuffers::Hold& hold : b.holds) {
+    const Vec3 x_hat = b.x_hat.row(hold.particle).transpose();
+    hold.speed = (hold.offset - hold.normal.dot(x_hat)) / ahead;
+  }
+  for (int round = 0;; ++round) {
+    const ImplicitOutcome outcome = solve_stage(ctx, ws, stage, t0, v, history, newton, round > 0);
+    if (outcome != ImplicitOutcome::converged) return outcome;
+    if (round == kMostReleaseRounds || !release_pulled(b, stage.beta, newton.tolerance)) break;
+  }
   if (stage.formula == Method::implicit_midpoint) {
     ws.x_out = x + h * b.w;
     ws.v_out = 2.0 * b.w - v;
@@ -201,12 +248,21 @@ ImplicitOutcome step_in_parts(Method method, const StepContext& ctx, Workspace& 
 }  // namespace
 
 ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
-                              const NewtonSettings& newton, StepHistory& history) {
+                              const NewtonSettings& newton, const std::vector<ContactPlane>& contacts,
+                              StepHistory& history) {
   ImplicitBuffers& b = ws.implicit;
   const int n = ctx.model.particle_count();
   b.fixed.assign(n, 0);
   for (int p = 0; p < n; ++p) b.fixed[p] = !ctx.model.present(p);
   for (const Pin& pin : ctx.pins) b.fixed[pin.particle] = 1;
+  b.holds.clear();
+  b.hold_of.assign(n, -1);
+  for (const ContactPlane& plane : contacts) {  // one plane each: the first
+    const int p = plane.particle;
+    if (p >= n || b.fixed[p] || b.hold_of[p] >= 0) continue;
+    b.hold_of[p] = static_cast<int>(b.holds.size());
+    b.holds.push_back({p, plane.normal, plane.offset, 0.0, 0.0});
+  }
   // Kept to restore if the step fails, even in parts (a part that converged has moved them).
   b.start_x = x;
   b.start_v = v;
@@ -216,6 +272,9 @@ ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& 
     x = b.start_x;
     v = b.start_v;
     history = before;
+  } else {
+    ws.x_out = b.start_x;  // for the contacts, which follow each particle over the whole step
+    ws.v_out = b.start_v;
   }
   return outcome;
 }

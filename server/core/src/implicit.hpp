@@ -19,6 +19,16 @@
 // Pinned particles are not unknowns: the forces see them on their prescribed paths at the
 // stage's time (h, or h / 2 for the midpoint rule).
 //
+// Obstacles act inside the step, as constraints (Baraff and Witkin 1998): a particle held on a
+// contact plane n . x' = d (ContactPlane: one the last step's contacts pushed, or one the step
+// itself put inside an obstacle, Simulation::World::step_implicit) is an unknown only within
+// the plane. Its w has the part along n that puts x' on the plane, the residual r its part in
+// the plane (the obstacle's reaction takes up the rest), and A becomes S A S + m n n^T with
+// S = I - n n^T at it (LatticeSystem::hold). A solution in which an obstacle pulls a held
+// particle (beta n . r < -tol before the projection) lets go of it and is solved again, up to
+// kMostReleaseRounds times. The contact pass after the step still gives friction, restitution
+// and anything new.
+//
 // Newton's method solves the equation for the residual r(w) = w - w_hat - beta a(x_hat + beta w, w)
 // (m/s): multiplied by the masses M, its Jacobian is A = M - beta dF/dv - beta^2 dF/dx
 // (jacobian.hpp), and each iteration solves A delta = -M r (lattice_system.hpp). It stops when
@@ -62,6 +72,13 @@ struct NewtonSettings {
   int iterations = 20;
 };
 
+// An obstacle's contact plane a particle is held on over a step: n . x' = offset at its end.
+struct ContactPlane {
+  int particle;
+  Vec3 normal;    // unit, outward
+  double offset;  // m
+};
+
 enum class ImplicitOutcome {
   converged,
   not_converged,  // Newton's iteration did not reach the tolerance, even on 1/16 of the step
@@ -74,8 +91,10 @@ constexpr int kMostRetryHalvings = 4;
 // Advances (x, v) by h with an implicit method. A step whose iteration does not converge is
 // counted (WorkCounters::newton_failures) and taken again as two halves, each of which may be
 // halved again, down to 1/16 of h; if even that fails, (x, v) and the history are left as they
-// were before the step. The old state is not kept in ws.x_out / ws.v_out.
+// were before the step. Otherwise the state before the whole step is left in ws.x_out / ws.v_out,
+// as after an explicit step.
 ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
-                              const NewtonSettings& newton, StepHistory& history);
+                              const NewtonSettings& newton, const std::vector<ContactPlane>& contacts,
+                              StepHistory& history);
 
 }  // namespace drape::detail

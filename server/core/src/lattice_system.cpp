@@ -66,9 +66,22 @@ void LatticeSystem::begin(const std::vector<char>& fixed, double fixed_scale) {
   std::fill(m_a.valuePtr(), m_a.valuePtr() + m_a.nonZeros(), 0.0);
   m_fixed = fixed;
   m_fixed_scale = fixed_scale;
+  if (m_any_held) std::fill(m_normal.begin(), m_normal.end(), Vec3::Zero());
+  m_any_held = false;
   for (int p = 0; p < m_nx * m_ny; ++p) {
     if (!fixed[p] || m_unknown[p] < 0) continue;
     for (int a = 0; a < 3; ++a) m_a.valuePtr()[base(p, 0, a)] = fixed_scale;
+  }
+}
+
+void LatticeSystem::hold(int p, const Vec3& n) {
+  assert(!m_fixed[p] && m_unknown[p] >= 0);
+  m_normal.resize(m_fixed.size(), Vec3::Zero());
+  m_normal[p] = n;
+  m_any_held = true;
+  double* values = m_a.valuePtr();
+  for (int a = 0; a < 3; ++a) {
+    for (int r = a; r < 3; ++r) values[base(p, 0, a) + r - a] += m_fixed_scale * n[r] * n[a];
   }
 }
 
@@ -82,8 +95,16 @@ int LatticeSystem::offset_index(int p, int q) const {
   return 0;
 }
 
-void LatticeSystem::add(int p, int q, const Mat3& b) {
+void LatticeSystem::add(int p, int q, const Mat3& b_in) {
   if (m_fixed[p] || m_fixed[q]) return;
+  Mat3 filtered;
+  if (m_any_held) {  // S_p b S_q (hold())
+    filtered = b_in;
+    const Vec3 &np = m_normal[p], &nq = m_normal[q];
+    filtered -= np * (np.transpose() * filtered);
+    filtered -= (filtered * nq) * nq.transpose();
+  }
+  const Mat3& b = m_any_held ? filtered : b_in;
   double* values = m_a.valuePtr();
   if (p == q) {
     for (int a = 0; a < 3; ++a) {

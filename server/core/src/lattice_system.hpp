@@ -15,7 +15,8 @@
 // Only present particles (all but a cut cloth's absent ones) are unknowns, numbered in lattice
 // order, so the kept part of a cut cloth has the very system of the whole cloth of that part.
 // Pinned particles keep their rows and columns, which hold the block m I (m a particle's mass,
-// for scale) and nothing else; with a zero right-hand side their solution is zero.
+// for scale) and nothing else; with a zero right-hand side their solution is zero. A particle
+// held on an obstacle (hold()) is an unknown only along its contact plane.
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -38,6 +39,12 @@ class LatticeSystem {
   void shape(int nx, int ny, const std::vector<double>& present);
   // Zeros every value and marks which particles are fixed (n): pinned or absent.
   void begin(const std::vector<char>& fixed, double fixed_scale);
+  // Holds particle p (not fixed) along the unit normal n, after begin() and before any add():
+  // the system becomes S A S + m n n^T with S = I - n n^T at p (I elsewhere; m = fixed_scale),
+  // Baraff and Witkin's filter for a particle held on an obstacle's surface. Solved with a
+  // right-hand side without a component along n at p, its solution has none either, and
+  // elsewhere it is the solution of A restricted to the motions that keep p on its plane.
+  void hold(int p, const Vec3& n);
   // Adds b to block (p, q) and, by symmetry, b^T to block (q, p); p == q adds b (symmetric) to
   // the diagonal block. Blocks that touch a fixed particle are left out.
   void add(int p, int q, const Mat3& b);
@@ -75,6 +82,8 @@ class LatticeSystem {
   Eigen::SparseMatrix<double> m_a;  // lower triangle of A, column-major
   std::vector<int> m_base;          // (n x kOffsets x 3), -1 where the block is not in the lattice
   std::vector<char> m_fixed;        // (n)
+  std::vector<Vec3> m_normal;       // (n) the normal a particle is held along, zero if it is not
+  bool m_any_held = false;
   double m_fixed_scale = 1.0;
   using Cholesky = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>;
   std::unique_ptr<Cholesky> m_ldlt;  // analysed for the pattern (not copyable: held by pointer)

@@ -166,6 +166,126 @@ std::optional<Penetration> penetration(const Obstacle& o, const Vec3& p) {
   return std::nullopt;
 }
 
+namespace {
+
+// When the segment a + t (b - a), t in [0, 1], is inside the slab |q| < half: (t_in, t_out),
+// with `side` the sign of the face it comes in through; empty if never.
+struct Span {
+  double in, out;
+};
+std::optional<Span> slab_span(double a, double b, double half, double& side) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double d = b - a;
+  side = d > 0.0 ? -1.0 : 1.0;
+  if (d == 0.0) return std::abs(a) < half ? std::optional<Span>(Span{-kInf, kInf}) : std::nullopt;
+  const double t1 = (-half - a) / d, t2 = (half - a) / d;
+  return Span{std::min(t1, t2), std::max(t1, t2)};
+}
+
+// The same for the disc |q_r| < R of the radial part q_r = (q_x, q_z): the roots of
+// |a_r + t d_r|^2 = R^2.
+std::optional<Span> disc_span(const Vec3& a, const Vec3& b, double radius) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double dx = b.x() - a.x(), dz = b.z() - a.z();
+  const double dd = dx * dx + dz * dz, ad = a.x() * dx + a.z() * dz;
+  const double c = a.x() * a.x() + a.z() * a.z() - radius * radius;
+  if (dd == 0.0) return c < 0.0 ? std::optional<Span>(Span{-kInf, kInf}) : std::nullopt;
+  const double disc = ad * ad - dd * c;
+  if (disc <= 0.0) return std::nullopt;
+  const double root = std::sqrt(disc);
+  return Span{(-ad - root) / dd, (-ad + root) / dd};
+}
+
+// Whether a path that comes in at t_in and goes out at t_out came in during the step: from
+// outside (t_in >= 0), before its end (t_in <= 1), and is inside at all (t_in < t_out).
+bool came_in(double t_in, double t_out) { return t_in >= 0.0 && t_in <= 1.0 && t_in < t_out; }
+
+// The face of a box through which the path from local a to local b came in, if it did: the
+// slab it entered last (a segment enters a box at the latest of its three slab entries and
+// leaves at the earliest exit). The contact's depth is b's distance behind that face, and its
+// surface point b on the face (clamped to it if b is out past the box).
+std::optional<Penetration> box_entry(const Obstacle& o, const Vec3& a, const Vec3& b) {
+  int axis = 0;
+  double t_in = -std::numeric_limits<double>::infinity(), t_out = std::numeric_limits<double>::infinity(), side = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    double s = 1.0;
+    const auto span = slab_span(a[k], b[k], o.half_extents[k], s);
+    if (!span) return std::nullopt;
+    if (span->in > t_in) {
+      t_in = span->in;
+      axis = k;
+      side = s;
+    }
+    t_out = std::min(t_out, span->out);
+  }
+  if (!came_in(t_in, t_out)) return std::nullopt;
+  Vec3 surface = b.cwiseMax(-o.half_extents).cwiseMin(o.half_extents);
+  surface[axis] = side * o.half_extents[axis];
+  return Penetration{from_box_frame(o, surface), side * o.rotation.col(axis), o.half_extents[axis] - side * b[axis]};
+}
+
+// The same for a cylinder (axis local y, radius R, half length H): through a cap if the path
+// crossed the cap's plane after the rim's circle, else through the side, held on the side's
+// tangent plane at the point it came in.
+std::optional<Penetration> cylinder_entry(const Obstacle& o, const Vec3& a, const Vec3& b) {
+  double side = 1.0;
+  const auto cap = slab_span(a.y(), b.y(), o.half_height, side);
+  const auto rim = disc_span(a, b, o.radius);
+  if (!cap || !rim) return std::nullopt;
+  if (!came_in(std::max(cap->in, rim->in), std::min(cap->out, rim->out))) return std::nullopt;
+  if (cap->in >= rim->in) {
+    Vec3 surface = b;
+    const double r = std::hypot(b.x(), b.z());
+    if (r > o.radius) surface *= o.radius / r;
+    surface.y() = side * o.half_height;
+    return Penetration{from_box_frame(o, surface), side * o.rotation.col(1), o.half_height - side * b.y()};
+  }
+  const Vec3 at = a + rim->in * (b - a);
+  const Vec3 n(at.x() / o.radius, 0.0, at.z() / o.radius);  // outward, where it came in
+  const double depth = o.radius - n.dot(Vec3(b.x(), 0.0, b.z()));
+  if (!(depth > 0.0)) return std::nullopt;
+  Vec3 surface = b + depth * n;
+  surface.y() = std::clamp(surface.y(), -o.half_height, o.half_height);
+  return Penetration{from_box_frame(o, surface), o.rotation * n, depth};
+}
+
+// The same for a sphere, relative to its centre: the tangent plane where the path came in.
+std::optional<Penetration> sphere_entry(const Obstacle& o, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const double dd = d.squaredNorm(), ad = a.dot(d), c = a.squaredNorm() - o.radius * o.radius;
+  if (dd == 0.0 || ad * ad - dd * c <= 0.0) return std::nullopt;
+  const double root = std::sqrt(ad * ad - dd * c);
+  const double t_in = (-ad - root) / dd, t_out = (-ad + root) / dd;
+  if (!came_in(t_in, t_out)) return std::nullopt;
+  const Vec3 n = (a + t_in * d) / o.radius;
+  const double depth = o.radius - n.dot(b);
+  if (!(depth > 0.0)) return std::nullopt;  // a graze: the end is outside the entry's tangent plane
+  return Penetration{o.center + b + depth * n, n, depth};
+}
+
+}  // namespace
+
+std::optional<Penetration> penetration(const Obstacle& was, const Vec3& from, const Obstacle& now, const Vec3& point,
+                                       bool through) {
+  auto inside = penetration(now, point);
+  if (!inside && !through) return std::nullopt;
+  switch (now.shape) {
+    case ObstacleShape::sphere:
+      // Inside at the end: out along the radius, the way in for any path that does not pass
+      // the centre; past it (through the sphere within the step): back where it came in.
+      return inside ? inside : sphere_entry(now, from - was.center, point - now.center);
+    case ObstacleShape::box:
+    case ObstacleShape::cylinder: {
+      const Vec3 a = to_box_frame(was, from), b = to_box_frame(now, point);
+      auto entered = now.shape == ObstacleShape::box ? box_entry(now, a, b) : cylinder_entry(now, a, b);
+      return entered ? entered : inside;
+    }
+    case ObstacleShape::plane:  // a half-space: nothing passes through it
+      break;
+  }
+  return inside;
+}
+
 bool may_touch(const Obstacle& o, const Aabb& box) {
   if (o.shape != ObstacleShape::plane) return bounds(o).overlaps(box);
   // The box corner deepest along -n decides: is it below the plane?

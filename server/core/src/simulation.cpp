@@ -309,6 +309,7 @@ ObstacleId Simulation::add_obstacle(const Obstacle& obstacle) {
   const ObstacleId id = m_world->next_obstacle++;
   m_world->obstacles[id] = obstacle;
   m_world->placed.reserve(m_world->obstacles.size());
+  m_world->placed_before.reserve(m_world->obstacles.size());
   m_world->culled.reserve(m_world->obstacles.size());
   m_world->wake_all();
   return id;

@@ -37,6 +37,7 @@ void Simulation::restore(const Snapshot& s) {
   }
   w.obstacles = s.obstacles;
   w.placed.reserve(w.obstacles.size());
+  w.placed_before.reserve(w.obstacles.size());
   w.culled.reserve(w.obstacles.size());
   w.next_cloth = s.next_cloth;
   w.next_obstacle = s.next_obstacle;

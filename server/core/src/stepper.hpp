@@ -88,6 +88,18 @@ struct ImplicitBuffers {
   Field3 start_x, start_v;  // the state before a step that may be retried in parts (n x 3)
   Eigen::VectorXd rhs;      // (3 present particles, LatticeSystem::unknown): -M r, then Newton's update
   std::vector<char> fixed;  // (n) pinned or absent: not an unknown
+  // Particles held on an obstacle's contact plane n . x' = offset (implicit.hpp), each with the
+  // velocity along n that puts it there, and n . r of its residual before r is projected onto
+  // the plane (beta n . r is the obstacle's push, m; negative: a pull).
+  struct Hold {
+    int particle;
+    Vec3 normal;
+    double offset;  // m
+    double speed;   // m/s
+    double push;    // m/s
+  };
+  std::vector<Hold> holds;
+  std::vector<int> hold_of;  // (n) index into holds, -1 if not held
   LatticeSystem system;
 };
 

@@ -92,9 +92,9 @@ struct Simulation::World {
   Executor* executor = nullptr;
   const Clock* clock = nullptr;  // times the contact passes (null: none)
   int min_parallel_particles = 1024;
-  // The obstacles at the time of the step being finished, and whether their bounds miss the
-  // cloth's (capacity reserved).
-  std::vector<Obstacle> placed;
+  // The obstacles at the time of the step being finished and at its start, and whether their
+  // bounds miss the cloth's (capacity reserved).
+  std::vector<Obstacle> placed, placed_before;
   std::vector<char> culled;
   detail::ContactSolver contact_solver;  // buffers of the cloth contact pass, reused
   std::vector<detail::ContactMember> contact_members;
@@ -147,6 +147,13 @@ struct Simulation::World {
   void finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h, double t_end,
                          bool frame_end, ContactInterval& interval);
   bool step_implicit(ClothEntry& e, double h, double t_start);
+  bool hold_entered(ClothEntry& e);
+  // An implicit step is solved again with the particles it put inside an obstacle held on its
+  // face at most this many times, on a plane this far inside the face (m).
+  static constexpr int kMostContactRounds = 2;
+  static constexpr double kHoldDepth = 1e-9;
+  std::vector<detail::ContactPlane> planes;  // the planes of the implicit step being taken
+  std::vector<char> held_now;                // (n) whether a particle is on one of them
   detail::StepContext context(ClothEntry& e);
   static void steer_pins(ClothEntry& e, double h);
   static void move_pins(ClothData& d, double h);

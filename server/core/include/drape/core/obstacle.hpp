@@ -68,6 +68,17 @@ struct Penetration {
   double depth;
 };
 std::optional<Penetration> penetration(const Obstacle& obstacle, const Vec3& point);
+// The same for a particle that moved to `point` from `from` over a step, where the obstacle
+// was `was` (the obstacle `now` earlier, moved(): its own motion is taken out, so that only the
+// particle's motion relative to it counts). A box or cylinder holds the particle at the face it
+// came in through, not at the nearest one (the face of the box's slab it entered last, the
+// cylinder's cap or side, whichever it crossed last): a step that carries a particle past the
+// middle of a thin box or table top puts it back on the side it came from. With `through`, a
+// path that went through a box, cylinder or sphere within the step (ending outside it, beyond)
+// is a contact too, at the face it came in through, with the depth of the end point behind that
+// face. If `from` was inside already, and for a plane, as penetration(now, point).
+std::optional<Penetration> penetration(const Obstacle& was, const Vec3& from, const Obstacle& now, const Vec3& point,
+                                       bool through);
 
 // A box's local frame: local = R^T (world - center), world = center + R local. Written out as
 // scalar sums so that results do not depend on the instruction set (no fused multiply-adds).

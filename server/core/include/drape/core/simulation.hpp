@@ -139,6 +139,8 @@ struct WorkCounters {
   std::uint64_t newton_iterations = 0;  // Newton updates over all implicit steps
   std::uint64_t newton_failures = 0;    // step attempts whose iteration did not converge (retried
                                         // as halves, or the cloth diverged)
+  std::uint64_t contact_rounds = 0;     // steps solved again with the particles that the solution
+                                        // put inside an obstacle held on its face
   std::uint64_t factorizations = 0;     // numerical factorisations of a step's matrix
   std::uint64_t linear_solves = 0;      // solves with a factorisation
   double linear_seconds = 0.0;          // time in assembly, factorisation and solves (0 without a clock)
