@@ -262,11 +262,12 @@ SuiteResult stability_suite(const BenchOptions& o) {
                    ? std::to_string(damped_cells) + " method-cells stable at every step"
                    : std::to_string(damped_failures) + " unstable (first: " + first_damped_failure + ")");
 
-  stability_stress(o, result);
   result.figures["estimate_over_bisected_min"] = worst_ratio_low;
   result.figures["implicit_midpoint_unstable_cells"] = midpoint_failures;
   result.figures["estimate_over_unstable_max"] = worst_ratio_high;
-  result.tables.insert(result.tables.begin(), {std::move(limits), std::move(unconditional)});
+  result.tables.push_back(std::move(limits));
+  result.tables.push_back(std::move(unconditional));
+  stability_stress(o, result);
   return result;
 }
 

@@ -202,9 +202,9 @@ bool Simulation::World::hold_entered(ClothEntry& e) {
   for (const Pin& pin : d.pins) held_now[pin.particle] = 1;  // not unknowns
   for (int p = 0; p < d.model.particle_count(); ++p) {
     if (held_now[p] || !d.model.present(p)) continue;
+    const Vec3 from = e.ws.x_out.row(p).transpose(), to = d.x.row(p).transpose();
     for (std::size_t k = 0; k < placed.size(); ++k) {
-      const Vec3 x = d.x.row(p).transpose();
-      const auto hit = penetration(placed_before[k], e.ws.x_out.row(p).transpose(), placed[k], x, true);
+      const auto hit = penetration(placed_before[k], from, placed[k], to, true);
       if (!hit) continue;
       planes.push_back({p, hit->normal, hit->normal.dot(hit->surface) - kHoldDepth});
       break;
