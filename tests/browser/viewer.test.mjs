@@ -231,6 +231,10 @@ test('the round tablecloth drapes over the round table, drawn from its own verti
   await screenshot('8-tablecloth');
   // A grab names the lattice particle of the vertex under the mouse.
   await page.getByLabel('selected', { exact: true }).selectOption('none');
+  // Paused (from the panel) while aiming, so that the swinging skirt is where the page shows it.
+  await page.getByRole('button', { name: 'pause' }).click();
+  await waitFor(page, () => window.drape.state.paused, null, 'the pause');
+  await page.waitForFunction((f) => window.drape.counters.lastFrame >= f, (await page.evaluate(() => window.drape.state.frame)));
   // The front of the hanging skirt, facing the camera (which looks along -z): the vertex nearest
   // the viewer, 10 cm below the table top.
   const rim = await page.evaluate(() => {
@@ -245,6 +249,7 @@ test('the round tablecloth drapes over the round table, drawn from its own verti
   const [x, y] = await page.evaluate((k) => window.drape.screenOf(0, k), rim);
   await page.mouse.move(x, y);
   await page.mouse.down();
+  await page.evaluate(() => window.drape.request({ type: 'resume' })); // the button is under the held mouse's way
   for (let step = 1; step <= 5; step++) await page.mouse.move(x + 10 * step, y + 10 * step);
   const grabbed = await waitFor(page, () => window.drape.state.cloths[0].pinned.find((p) => p.target), null, 'a grab of the tablecloth');
   const lattice = await page.evaluate(() => window.drape.state.cloths[0].nx);
