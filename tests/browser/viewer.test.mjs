@@ -51,6 +51,13 @@ async function enter(name, value) {
   await control(name).press('Enter');
 }
 
+// The mouse is on the cloth's picture, where a press grabs it: the page's own pick there finds
+// cloth 0, not an obstacle, the obstacle gizmo or nothing.
+async function aimsAtTheCloth(x, y) {
+  const picked = await page.evaluate(([px, py]) => window.drape.pickAt(px, py), [x, y]);
+  assert.deepEqual(picked, { cloth: 0 }, `a press at (${x.toFixed(1)}, ${y.toFixed(1)}) would act on ${JSON.stringify(picked)}`);
+}
+
 before(async () => {
   server = await startServer(scene);
   browser = await launchBrowser();
@@ -154,6 +161,7 @@ test('dragging the cloth with the mouse grabs a particle and pulls it', async ()
   const start = await page.evaluate((k) => window.drape.particle(0, k), particle);
   const [x, y] = await page.evaluate((k) => window.drape.screenOf(0, k), particle);
   await page.mouse.move(x, y);
+  await aimsAtTheCloth(x, y);
   await page.mouse.down();
   await page.evaluate(() => window.drape.request({ type: 'resume' })); // the button is under the held mouse's way
   for (let step = 1; step <= 10; step++) await page.mouse.move(x - 15 * step, y + 4 * step);
@@ -248,6 +256,7 @@ test('the round tablecloth drapes over the round table, drawn from its own verti
   assert.ok(rim >= 0, 'a vertex of the skirt');
   const [x, y] = await page.evaluate((k) => window.drape.screenOf(0, k), rim);
   await page.mouse.move(x, y);
+  await aimsAtTheCloth(x, y);
   await page.mouse.down();
   await page.evaluate(() => window.drape.request({ type: 'resume' })); // the button is under the held mouse's way
   for (let step = 1; step <= 5; step++) await page.mouse.move(x + 10 * step, y + 10 * step);

@@ -42,16 +42,25 @@ export class Interaction {
   }
 
   pointerDown(event) {
-    if (event.button !== 0 || this.transform.dragging || this.transform.axis) return;
+    if (event.button !== 0) return;
+    const picked = this.pick(event);
+    if (picked.cloth) this.startGrab(picked.cloth);
+    else if (picked.obstacle) this.select(picked.obstacle.object.userData.obstacleId);
+  }
+
+  /**
+   * What a press at the event's point acts on: {gizmo: true} while the obstacle gizmo has the
+   * pointer, otherwise the nearer of the cloth and obstacle hits under it ({cloth} or {obstacle},
+   * three.js intersections), or {} over nothing.
+   */
+  pick(event) {
+    if (this.transform.dragging || this.transform.axis) return { gizmo: true };
     this.setPointer(event);
     const obstacleHit = this.raycaster.intersectObjects([...this.view.obstacles.values()], false)[0];
     for (const mesh of this.view.pickables()) mesh.geometry.computeBoundingSphere();
     const clothHit = this.raycaster.intersectObjects(this.view.pickables(), false)[0];
-    if (clothHit && (!obstacleHit || clothHit.distance <= obstacleHit.distance)) {
-      this.startGrab(clothHit);
-    } else if (obstacleHit) {
-      this.select(obstacleHit.object.userData.obstacleId);
-    }
+    if (clothHit && (!obstacleHit || clothHit.distance <= obstacleHit.distance)) return { cloth: clothHit };
+    return obstacleHit ? { obstacle: obstacleHit } : {};
   }
 
   startGrab(hit) {

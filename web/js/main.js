@@ -121,6 +121,14 @@ window.drape = {
     const a = view.cloths.get(id).positions.array;
     return [a[3 * k], a[3 * k + 1], a[3 * k + 2]];
   },
+  // What a press at (x, y) (CSS pixels) would act on, a mouse test's check of its aim:
+  // {cloth: id}, {obstacle: id}, {gizmo: true} (the obstacle gizmo has the pointer) or {}.
+  pickAt(x, y) {
+    const picked = interaction.pick({ clientX: x, clientY: y });
+    if (picked.cloth) return { cloth: picked.cloth.object.userData.clothId };
+    if (picked.obstacle) return { obstacle: picked.obstacle.object.userData.obstacleId };
+    return picked;
+  },
   // Screen position (CSS pixels) of a particle, for mouse tests.
   screenOf(id, k) {
     const a = view.cloths.get(id).positions.array;
