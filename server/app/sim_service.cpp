@@ -223,6 +223,7 @@ void SimService::note_newton_work() {
   const auto since = [](auto current, auto last) { return current >= last ? current - last : current; };
   m_window.newton_iterations += since(now.newton_iterations, m_last_counters.newton_iterations);
   m_window.newton_failures += since(now.newton_failures, m_last_counters.newton_failures);
+  m_window.cg_iterations += since(now.cg_iterations, m_last_counters.cg_iterations);
   m_window.linear_seconds += since(now.linear_seconds, m_last_counters.linear_seconds);
   m_last_counters = now;
 }
@@ -327,6 +328,7 @@ void SimService::publish_stats(Clock::time_point now) {
              {"newton",
               {{"iterations", frames > 0 ? static_cast<double>(m_window.newton_iterations) / frames : 0.0},
                {"failures", m_window.newton_failures},
+               {"cg_iterations", frames > 0 ? static_cast<double>(m_window.cg_iterations) / frames : 0.0},
                {"solve_ms", frames > 0 ? 1e3 * m_window.linear_seconds / frames : 0.0}}},
              {"overruns", m_overruns},
              {"particles", m_world.present_particle_count()},

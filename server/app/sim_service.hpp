@@ -90,6 +90,7 @@ class SimService : public net::CommandSink {
     int max_substeps = 0;
     std::uint64_t newton_iterations = 0;  // implicit methods, over the window's frames
     std::uint64_t newton_failures = 0;
+    std::uint64_t cg_iterations = 0;
     double linear_seconds = 0.0;
   } m_window;
   WorkCounters m_last_counters;  // the simulation's counters after the last frame

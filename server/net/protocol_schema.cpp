@@ -109,6 +109,11 @@ std::vector<std::string> method_names() {
   for (Method m : all_methods()) names.emplace_back(method_name(m));
   return names;
 }
+std::vector<std::string> linear_solver_names() {
+  std::vector<std::string> names;
+  for (LinearSolver s : all_linear_solvers()) names.emplace_back(linear_solver_name(s));
+  return names;
+}
 
 // --- inner objects ---
 
@@ -317,7 +322,17 @@ std::vector<Field> integrator_fields() {
                  "implicit methods: Newton's iteration stops when no particle's position defect, or update, is larger",
                  1e-12, 1e-1, false, "1e-6"),
           integer("newton_iterations", "implicit methods: Newton iterations before a step is retried in halves", 1,
-                  1000, "20")};
+                  1000, "20"),
+          boolean("newton_must_converge",
+                  "implicit methods: false takes the iterate after newton_iterations whatever its defect, never "
+                  "retrying (1 iteration: the linearised step of production solvers)",
+                  "true"),
+          choice("linear_solver",
+                 "implicit methods: Newton's linear solves by sparse Cholesky (exact) or by Jacobi-preconditioned "
+                 "conjugate gradients stopped at cg_tolerance",
+                 linear_solver_names(), "cholesky"),
+          number("cg_tolerance", "", "linear_solver cg: the relative residual its solves stop at", 1e-12, 0.5, false,
+                 "1e-3")};
 }
 
 const ObjectDef& integrator_fields_def() {

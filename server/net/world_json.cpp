@@ -271,6 +271,10 @@ void apply_integrator(const json& fields, Stepping& stepping) {
   read(fields, "max_substeps", stepping.max_substeps);
   read(fields, "newton_tolerance", stepping.newton_tolerance);
   read(fields, "newton_iterations", stepping.newton_iterations);
+  read(fields, "newton_must_converge", stepping.newton_must_converge);
+  if (auto it = fields.find("linear_solver"); it != fields.end())
+    stepping.linear_solver = *parse_linear_solver(it->get<std::string>());
+  read(fields, "cg_tolerance", stepping.cg_tolerance);
 }
 
 void apply_obstacle_fields(const json& fields, Obstacle& obstacle) {
@@ -423,7 +427,10 @@ json integrator_json(const Stepping& s) {
           {"tolerance", s.tolerance},
           {"max_substeps", s.max_substeps},
           {"newton_tolerance", s.newton_tolerance},
-          {"newton_iterations", s.newton_iterations}};
+          {"newton_iterations", s.newton_iterations},
+          {"newton_must_converge", s.newton_must_converge},
+          {"linear_solver", linear_solver_name(s.linear_solver)},
+          {"cg_tolerance", s.cg_tolerance}};
 }
 
 std::string topology_message(ClothId id, const ClothModel& m) {

@@ -24,21 +24,35 @@
 // per particle of its own for the lattice it keeps and the weights it multiplies by.
 //
 // BM_ImplicitFrame/<method>/<n> times one frame of the stiff reference cloth at one implicit step
-// per frame (bm_implicit_frame), with its Newton and linear-algebra work per frame as counters.
+// per frame (bm_implicit_frame), with its Newton and linear-algebra work per frame as counters;
+// BM_ImplicitFrameCG is the same with the linear solves by conjugate gradients (cg_tolerance
+// 1e-3), and BM_LinearizedEuler/<n> is the production solvers' step on it: backward Euler, one
+// Newton iteration taken as it is, conjugate gradients stopped at 1e-2.
+//
+// BM_LinearSystem/<part>/<n> times the linear algebra of one Newton iteration of that cloth's
+// backward Euler step (h = 1/60 s) at n x n, on the matrix at a stretched, rippled state and the
+// right-hand side M h a there: `fill` assembles A, `factor` fills and factors it (sparse LDL^T),
+// `solve` solves with the factorisation, `cg:1e-2` and `cg:1e-6` fill A, precondition it and
+// solve by conjugate gradients to that relative residual (counter: its iterations).
 //
 // BM_StableStepEstimate/<method>/128 times drape::estimate_stability for the 128 x 128 hanging
 // cloth, which the core runs on every parameter change.
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "drape/core/accelerations.hpp"
 #include "drape/core/scenes.hpp"
 #include "drape/core/simulation.hpp"
 #include "drape/core/stability.hpp"
+#include "jacobian.hpp"
+#include "lattice_system.hpp"
 #include "steady_clock.hpp"
 #include "thread_pool.hpp"
 
@@ -147,14 +161,16 @@ void bm_stable_step_estimate(benchmark::State& state, drape::Method method, int 
 // per frame, from the state after 30 frames, restored every 10 frames. Counters per frame:
 // Newton iterations, factorisations, steps (a step retried in halves counts its halves) and the
 // milliseconds of linear algebra (assembly, factorisation, solves).
-void bm_implicit_frame(benchmark::State& state, drape::Method method, int n) {
+drape::ClothSpec stiff_reference_cloth(int n) {
+  return drape::scenes::swinging_cloth(n, 2e3, 0.13 / (static_cast<double>(n) * n), 0.01);
+}
+
+void bm_implicit_frame(benchmark::State& state, drape::Stepping stepping, int n) {
   drape::Simulation sim;
   const drape::SteadyClock clock;
   sim.set_clock(&clock);
-  sim.add_cloth(drape::scenes::swinging_cloth(n, 2e3, 0.13 / (static_cast<double>(n) * n), 0.01));
+  sim.add_cloth(stiff_reference_cloth(n));
   sim.set_sleep(drape::SleepSettings{false});
-  drape::Stepping stepping;
-  stepping.method = method;
   stepping.substeps = 1;
   sim.set_stepping(stepping);
   for (int f = 0; f < 30; ++f) sim.advance(1.0 / 60.0);
@@ -176,7 +192,64 @@ void bm_implicit_frame(benchmark::State& state, drape::Method method, int n) {
   state.counters["factorizations"] = per_frame(static_cast<double>(c.factorizations));
   state.counters["steps"] = per_frame(static_cast<double>(c.steps));
   state.counters["linear_ms"] = per_frame(1e3 * c.linear_seconds);
+  if (stepping.linear_solver == drape::LinearSolver::cg) {
+    state.counters["cg_iterations"] = per_frame(static_cast<double>(c.cg_iterations));
+  }
   state.counters["grid"] = n;
+}
+
+enum class LinearPart { fill, factor, solve, cg };
+
+void bm_linear_system(benchmark::State& state, LinearPart part, int n, double cg_tolerance) {
+  const drape::ClothSpec spec = stiff_reference_cloth(n);
+  const drape::ClothModel model = drape::make_cloth_model(spec);
+  const int count = model.particle_count();
+  drape::Field3 x = drape::initial_positions(spec) * 1.01;              // 1 % stretch
+  for (int p = 0; p < count; ++p) x(p, 2) = 0.003 * std::sin(1.7 * p);  // rippled
+  const double h = 1.0 / 60.0;
+  std::vector<char> fixed(count, 0);
+  for (const int p : drape::pin_preset_particles(spec.pins, model)) fixed[p] = 1;
+  drape::detail::LatticeSystem system;
+  system.shape(model.nx, model.ny, {});
+  const auto fill = [&] {
+    system.begin(fixed, model.mass);
+    drape::detail::assemble_step_matrix(model, x, h, nullptr, part == LinearPart::cg, system);
+  };
+  drape::Field3 a;
+  drape::accelerations(model, x, drape::Field3::Zero(count, 3), a);
+  Eigen::VectorXd rhs(3 * count);
+  for (int p = 0; p < count; ++p) {
+    for (int c = 0; c < 3; ++c) rhs[3 * p + c] = fixed[p] ? 0.0 : model.particle_mass(p) * h * a(p, c);
+  }
+  fill();
+  if (!system.factor()) state.SkipWithError("the matrix does not factor");
+  Eigen::VectorXd y;
+  std::uint64_t iterations = 0;
+  for (auto _ : state) {
+    switch (part) {
+      case LinearPart::fill:
+        fill();
+        break;
+      case LinearPart::factor:
+        fill();
+        benchmark::DoNotOptimize(system.factor());
+        break;
+      case LinearPart::solve:
+        y = rhs;
+        system.solve(y);
+        break;
+      case LinearPart::cg:
+        fill();
+        system.precondition();
+        y = rhs;
+        iterations += static_cast<std::uint64_t>(system.solve_iteratively(y, cg_tolerance));
+        break;
+    }
+    benchmark::ClobberMemory();
+  }
+  if (part == LinearPart::cg)
+    state.counters["cg_iterations"] = static_cast<double>(iterations) / static_cast<double>(state.iterations());
+  state.counters["unknowns"] = 3.0 * count;
 }
 
 void register_benchmarks() {
@@ -210,12 +283,44 @@ void register_benchmarks() {
       }
     }
   }
-  for (const drape::Method method :
-       {drape::Method::backward_euler, drape::Method::bdf2, drape::Method::implicit_midpoint}) {
-    for (const int n : {16, 32, 64}) {
-      const std::string name = "BM_ImplicitFrame/" + std::string(drape::method_name(method)) + "/" + std::to_string(n);
-      benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
-        bm_implicit_frame(state, method, n);
+  for (const drape::LinearSolver solver : drape::all_linear_solvers()) {
+    const bool cg = solver == drape::LinearSolver::cg;
+    for (const drape::Method method :
+         {drape::Method::backward_euler, drape::Method::bdf2, drape::Method::implicit_midpoint}) {
+      for (const int n : {16, 32, 64}) {
+        drape::Stepping stepping;
+        stepping.method = method;
+        stepping.linear_solver = solver;
+        const std::string name = std::string(cg ? "BM_ImplicitFrameCG/" : "BM_ImplicitFrame/") +
+                                 std::string(drape::method_name(method)) + "/" + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
+          bm_implicit_frame(state, stepping, n);
+        })->Unit(benchmark::kMillisecond);
+      }
+    }
+  }
+  for (const int n : {32, 64, 128}) {
+    drape::Stepping linearized;
+    linearized.method = drape::Method::backward_euler;
+    linearized.newton_iterations = 1;
+    linearized.newton_must_converge = false;
+    linearized.linear_solver = drape::LinearSolver::cg;
+    linearized.cg_tolerance = 1e-2;
+    const std::string name = "BM_LinearizedEuler/" + std::to_string(n);
+    benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
+      bm_implicit_frame(state, linearized, n);
+    })->Unit(benchmark::kMillisecond);
+  }
+  const std::vector<std::tuple<std::string, LinearPart, double>> parts{{"fill", LinearPart::fill, 0.0},
+                                                                       {"factor", LinearPart::factor, 0.0},
+                                                                       {"solve", LinearPart::solve, 0.0},
+                                                                       {"cg:1e-2", LinearPart::cg, 1e-2},
+                                                                       {"cg:1e-6", LinearPart::cg, 1e-6}};
+  for (const auto& [label, part, tolerance] : parts) {
+    for (const int n : {32, 64, 128, 256}) {
+      const std::string name = "BM_LinearSystem/" + label + "/" + std::to_string(n);
+      benchmark::RegisterBenchmark(name.c_str(), [=, part = part, tolerance = tolerance](benchmark::State& state) {
+        bm_linear_system(state, part, n, tolerance);
       })->Unit(benchmark::kMillisecond);
     }
   }

@@ -293,7 +293,17 @@ test('an implicit method chosen in the panel steps the cloth, and the status sho
   const first = await page.evaluate(() => window.drape.counters.lastFrame);
   await waitFor(page, (f) => window.drape.counters.lastFrame >= f + 10, first, '10 frames stepped by BDF2');
   assert.equal(await page.evaluate(() => window.drape.latestStats.divergences), 0);
+  // Conjugate gradients for its linear solves, picked in the panel: the status counts their iterations.
+  await page.getByLabel('linear solver', { exact: true }).selectOption('cg');
+  await waitFor(page, () => window.drape.state.integrator.linear_solver === 'cg', null, 'cg in the server state');
+  const cg = await waitFor(page, () => {
+    const s = window.drape.latestStats;
+    return s && s.newton.cg_iterations > 0 && { newton: s.newton, text: document.getElementById('newton').textContent };
+  }, null, 'conjugate-gradient iterations in the stats');
+  assert.match(cg.text, /^\d+\.\d iterations \(\d+ CG\), \d+\.\d\d ms solve per frame/);
+  assert.equal(await page.evaluate(() => window.drape.latestStats.divergences), 0);
   await screenshot('9-bdf2');
+  await page.getByLabel('linear solver', { exact: true }).selectOption('cholesky');
   await page.getByLabel('method', { exact: true }).selectOption('rk4');
   await control('auto substeps').check();
   await waitFor(page, () => window.drape.state.integrator.method === 'rk4' && window.drape.state.integrator.substeps === 'auto',

@@ -94,12 +94,13 @@ class Bench(unittest.TestCase):
         for row in suite["tables"]["precision_targets"]:
             if row["scene"] in ("swing", "gust"):
                 self.assertNotEqual(row["cheapest"], "-", row)
-        # The implicit methods on the swing, from one step per 0.01 s frame to eight (short of
-        # their asymptotic orders, which the core's convergence test measures): each one's error
+        # The implicit methods (and the linearised step) on the swing, from one step per 0.01 s
+        # frame to eight (short of their asymptotic orders, which the core's convergence test
+        # measures): each one's error
         # falls with every halving of the step, and the second-order methods' stay below
         # backward Euler's at every step.
         implicit = {m: sorted((r for r in runs if r["scene"] == "swing" and r["method"] == m), key=lambda r: -r["dt_s"])
-                    for m in ("backward_euler", "bdf2", "implicit_midpoint")}
+                    for m in ("backward_euler", "bdf2", "implicit_midpoint", "linearized_euler_cg")}
         for method, rows in implicit.items():
             errors = [r["max_error_m"] for r in rows]
             self.assertEqual(len(errors), 4, method)
@@ -110,10 +111,16 @@ class Bench(unittest.TestCase):
         # The stiff cloth: the implicit methods step it at one step per frame without diverging.
         stiff = [r for r in runs if r["scene"].startswith("stiff_")]
         self.assertTrue(stiff)
-        for method in ("backward_euler", "bdf2", "implicit_midpoint"):
+        for method in ("backward_euler", "bdf2", "implicit_midpoint", "linearized_euler_cg"):
             coarsest = max((r for r in stiff if r["method"] == method), key=lambda r: r["dt_s"])
             self.assertAlmostEqual(coarsest["dt_s"], 1 / 60, delta=1e-9)
             self.assertNotEqual(coarsest["status"], "diverged", coarsest)
+        # The production solvers' linearised step, on the same diagram: one force evaluation per
+        # step (and one to start), fewer than backward Euler's converged iteration takes.
+        for row in (r for r in stiff if r["method"] == "linearized_euler_cg"):
+            converged = next(r for r in stiff if r["method"] == "backward_euler" and r["dt_s"] == row["dt_s"])
+            self.assertLess(row["force_evaluations"], converged["force_evaluations"], row["dt_s"])
+            self.assertLessEqual(row["force_evaluations"], 2 * row["steps"] + 1, row)
 
     def test_stability(self):
         suite, files = self.run_suite("stability")

@@ -127,6 +127,25 @@ TEST(AnalyticSpring, BackwardEulerDampsExactlyAsTheory) {
   EXPECT_EQ(o.sim.counters().newton_iterations, o.sim.counters().steps);  // linear: one each
 }
 
+// The linearised step (one Newton iteration taken as it is) is backward Euler's own where the
+// forces are linear, by either linear solver: the same damping per step.
+TEST(AnalyticSpring, TheLinearisedStepIsBackwardEulersOnALinearSpring) {
+  for (const LinearSolver solver : all_linear_solvers()) {
+    Oscillator o(Method::backward_euler, 0.0, kStep);
+    Stepping stepping = o.sim.stepping();
+    stepping.newton_iterations = 1;
+    stepping.newton_must_converge = false;
+    stepping.linear_solver = solver;
+    stepping.cg_tolerance = 1e-12;
+    o.sim.set_stepping(stepping);
+    const int steps = 1000;
+    o.sim.advance(steps * kStep);
+    const double expected = kAmplitude * std::pow(1.0 + kOmega * kOmega * kStep * kStep, -steps / 2.0);
+    EXPECT_NEAR(o.amplitude() / expected, 1.0, 1e-8) << linear_solver_name(solver);
+    EXPECT_EQ(o.sim.counters().linear_solves, static_cast<std::uint64_t>(steps)) << linear_solver_name(solver);
+  }
+}
+
 TEST(AnalyticSpring, MidpointKeepsTheAmplitudeAndErrsInPhaseAtSecondOrder) {
   // |R| = 1 exactly; the phase error per step is (w h)^3 / 12: after w T = 50 rad,
   // (w h)^2 / 12 * 50 = 0.0104 rad, an error of about 0.0104 A.

@@ -15,6 +15,7 @@
 #include "drape/core/accelerations.hpp"
 #include "drape/core/scenes.hpp"
 #include "jacobian.hpp"
+#include "lattice_system.hpp"
 #include "test_support.hpp"
 #include "thread_pool.hpp"
 
@@ -180,6 +181,13 @@ ClothSpec stiff_cloth(int n, double stiffness) {
   return scenes::swinging_cloth(n, stiffness, mass, 0.01);
 }
 
+// Adds stiff_cloth(n, stiffness) to sim, never put to sleep.
+ClothId add_awake_stiff_cloth(Simulation& sim, int n, double stiffness) {
+  const ClothId id = sim.add_cloth(stiff_cloth(n, stiffness));
+  sim.set_sleep(SleepSettings{false});
+  return id;
+}
+
 // Backward Euler and BDF2 at one step per frame on k = 1e6 N/m, where omega_max h is about 1e3
 // (RK4 would need 400 steps): finite, bounded and never gaining energy for 1000 frames. (The
 // implicit midpoint rule is stable at every step on linear springs only: on this cloth the
@@ -188,8 +196,7 @@ ClothSpec stiff_cloth(int n, double stiffness) {
 TEST(Implicit, StableAtOneStepPerFrameOnAVeryStiffCloth) {
   for (Method method : {Method::backward_euler, Method::bdf2}) {
     Simulation sim;
-    const ClothId id = sim.add_cloth(stiff_cloth(10, 1e6));
-    sim.set_sleep(SleepSettings{false});
+    const ClothId id = add_awake_stiff_cloth(sim, 10, 1e6);
     Stepping stepping;
     stepping.method = method;
     stepping.substeps = 1;
@@ -363,8 +370,102 @@ TEST(Implicit, BadNewtonSettingsAreRefused) {
   s.newton_iterations = 1001;
   EXPECT_NE(validate(s).find("newton_iterations"), std::string::npos);
   s = Stepping{};
+  s.cg_tolerance = 0.0;
+  EXPECT_EQ(validate(s), "cg_tolerance must be a number in [1e-12, 0.5], got 0");
+  s.cg_tolerance = 0.6;
+  EXPECT_EQ(validate(s), "cg_tolerance must be a number in [1e-12, 0.5], got 0.6");
+  s = Stepping{};
   s.method = Method::bdf2;
   EXPECT_EQ(validate(s), "");
+}
+
+// Conjugate gradients on a step's (projected) matrix: the residual they stop at is below their
+// tolerance, and their solution is the factorisation's to within what that residual allows.
+TEST(Implicit, ConjugateGradientsSolveTheStepsSystemToTheirTolerance) {
+  const ClothSpec spec = stiff_cloth(12, 2e3);
+  const ClothModel model = make_cloth_model(spec);
+  const int n = model.particle_count();
+  Field3 x = initial_positions(spec) * 1.01;                         // 1 % stretch
+  for (int p = 0; p < n; ++p) x(p, 1) += 0.003 * std::sin(1.7 * p);  // rippled
+  std::vector<char> fixed(n, 0);
+  for (const int p : pin_preset_particles(spec.pins, model)) fixed[p] = 1;
+  detail::LatticeSystem system;
+  system.shape(model.nx, model.ny, {});
+  system.begin(fixed, model.mass);
+  system.hold(n / 2, Vec3(0.0, 1.0, 0.0));  // one particle held on a plane, as on an obstacle
+  detail::assemble_step_matrix(model, x, 1.0 / 60.0, nullptr, true, system);
+  const Eigen::SparseMatrix<double> a = system.lower().selfadjointView<Eigen::Lower>();
+  Eigen::VectorXd b(3 * n);
+  for (int k = 0; k < 3 * n; ++k) b[k] = fixed[k / 3] ? 0.0 : std::cos(0.37 * k);
+  b.segment<3>(3 * (n / 2)).y() = 0.0;  // no right-hand side along the held particle's normal
+  ASSERT_TRUE(system.factor());
+  Eigen::VectorXd exact = b;
+  system.solve(exact);
+  for (const double tolerance : {1e-2, 1e-8}) {
+    system.precondition();
+    Eigen::VectorXd y = b;
+    const int iterations = system.solve_iteratively(y, tolerance);
+    EXPECT_GT(iterations, 0);
+    EXPECT_LE((a * y - b).norm(), tolerance * b.norm()) << tolerance;
+    // |y - y*| <= |A^-1| |A y - b|, and |A^-1| <= 1 / min_i A_ii's scale: within 1e3 of it here.
+    EXPECT_LE((y - exact).norm(), 1e3 * tolerance * exact.norm()) << tolerance;
+  }
+}
+
+// Newton's iteration with conjugate gradients reaches the solution the factorisation does: the
+// same steps to within the iteration's tolerance.
+TEST(Implicit, NewtonWithConjugateGradientsTakesTheFactorisationsSteps) {
+  for (Method method : kImplicit) {
+    Field3 x[2];
+    for (const LinearSolver solver : all_linear_solvers()) {
+      Simulation sim;
+      const ClothId id = add_awake_stiff_cloth(sim, 10, 2e3);
+      Stepping stepping;
+      stepping.method = method;
+      stepping.substeps = 4;
+      stepping.newton_tolerance = 1e-10;
+      stepping.linear_solver = solver;
+      stepping.cg_tolerance = 1e-6;
+      sim.set_stepping(stepping);
+      test::run_frames(sim, 10, 1.0 / 60.0);
+      ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+      EXPECT_EQ(sim.counters().newton_failures, 0u) << method_name(method);
+      const bool cg = solver == LinearSolver::cg;
+      EXPECT_EQ(sim.counters().factorizations == 0, cg) << method_name(method);
+      EXPECT_EQ(sim.counters().cg_iterations > 0, cg) << method_name(method);
+      x[cg] = sim.positions(id);
+    }
+    EXPECT_LT((x[0] - x[1]).abs().maxCoeff(), 1e-7) << method_name(method);
+  }
+}
+
+// The linearised step (one Newton iteration taken as it is, conjugate gradients at 1e-2: the
+// production solvers') on the stiff cloth at one step per frame: never retried, one linear solve
+// per step, and bounded. Linearised about the step's start it stretches the cloth by 0.4 %; about
+// the extrapolated velocity the full iteration starts from, by 190 % within 0.5 s.
+TEST(Implicit, TheLinearisedStepSolvesOnceAStepAndStaysBounded) {
+  Simulation sim;
+  const ClothId id = add_awake_stiff_cloth(sim, 16, 2e3);
+  Stepping stepping;
+  stepping.method = Method::backward_euler;
+  stepping.substeps = 1;
+  stepping.newton_iterations = 1;
+  stepping.newton_must_converge = false;
+  stepping.linear_solver = LinearSolver::cg;
+  stepping.cg_tolerance = 1e-2;
+  sim.set_stepping(stepping);
+  double most_strain = 0.0;
+  for (int frame = 0; frame < 60; ++frame) {
+    sim.advance(1.0 / 60.0);
+    ASSERT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
+    most_strain = std::max(most_strain, sim.max_strain(id));
+  }
+  const WorkCounters& c = sim.counters();
+  EXPECT_EQ(c.steps, 60u);
+  EXPECT_EQ(c.newton_failures, 0u);
+  EXPECT_EQ(c.newton_iterations, 60u);
+  EXPECT_EQ(c.linear_solves, 60u);
+  EXPECT_LT(most_strain, 0.01);
 }
 
 }  // namespace

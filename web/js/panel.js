@@ -32,6 +32,7 @@ export class Panel {
       contact_between: true, contact_static: 0.3, contact_kinetic: 0.25, spin: 0,
       wind: false, wind_model: 'viscous', wind_speed: 3, wind_azimuth: 90, wind_elevation: 0, wind_coefficient: 0.01,
       method: 'rk4', dt: 1 / 600, auto_substeps: true, substeps: 10, tolerance: 1e-6, newton_tolerance: 1e-6, newton_iterations: 20,
+      newton_must_converge: true, linear_solver: 'cholesky', cg_tolerance: 1e-3,
       obstacle: -1, mode: 'translate',
       pause: () => this.send('pause'), resume: () => this.send('resume'), step: () => this.send('step', { frames: 1 }),
       reset: () => this.send('reset', this.clothField()),
@@ -104,6 +105,9 @@ export class Panel {
     integrator.add(p, 'tolerance', 1e-10, 1e-2).name('tolerance (m)').onFinishChange(() => this.sendIntegrator());
     integrator.add(p, 'newton_tolerance', 1e-12, 1e-1).name('Newton tolerance (m)').onFinishChange(() => this.sendIntegrator());
     integrator.add(p, 'newton_iterations', 1, 1000, 1).name('Newton iterations').onFinishChange(() => this.sendIntegrator());
+    integrator.add(p, 'newton_must_converge').name('Newton must converge').onChange(() => this.sendIntegrator());
+    integrator.add(p, 'linear_solver', ['cholesky', 'cg']).name('linear solver').onChange(() => this.sendIntegrator());
+    integrator.add(p, 'cg_tolerance', 1e-12, 0.5).name('CG tolerance').onFinishChange(() => this.sendIntegrator());
 
     const run = gui.addFolder('Run');
     run.add(p, 'pause').name('pause');
@@ -168,6 +172,7 @@ export class Panel {
     this.send('set_integrator', {
       method: p.method, dt: p.dt, substeps: p.auto_substeps ? 'auto' : Math.round(p.substeps), tolerance: p.tolerance,
       newton_tolerance: p.newton_tolerance, newton_iterations: Math.round(p.newton_iterations),
+      newton_must_converge: p.newton_must_converge, linear_solver: p.linear_solver, cg_tolerance: p.cg_tolerance,
     });
   }
 
@@ -255,6 +260,9 @@ export class Panel {
       p.tolerance = s.tolerance;
       p.newton_tolerance = s.newton_tolerance;
       p.newton_iterations = s.newton_iterations;
+      p.newton_must_converge = s.newton_must_converge;
+      p.linear_solver = s.linear_solver;
+      p.cg_tolerance = s.cg_tolerance;
       this.gui.controllersRecursive().forEach((controller) => controller.updateDisplay());
     }
   }

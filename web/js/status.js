@@ -65,7 +65,8 @@ export function stableStepText(cloth) {
 export function newtonText(newton) {
   if (!newton || newton.iterations === 0) return '–';
   const failed = newton.failures > 0 ? `, ${newton.failures} retried` : '';
-  return `${newton.iterations.toFixed(1)} iterations, ${newton.solve_ms.toFixed(2)} ms solve per frame${failed}`;
+  const cg = newton.cg_iterations > 0 ? ` (${newton.cg_iterations.toFixed(0)} CG)` : '';
+  return `${newton.iterations.toFixed(1)} iterations${cg}, ${newton.solve_ms.toFixed(2)} ms solve per frame${failed}`;
 }
 
 /** The last frame's contacts between cloth surfaces, all cloths together (stats' per-cloth `contact`). */

@@ -503,6 +503,9 @@ class Client:
         max_substeps: Optional[int] = None,
         newton_tolerance: Optional[float] = None,
         newton_iterations: Optional[int] = None,
+        newton_must_converge: Optional[bool] = None,
+        linear_solver: Optional[str] = None,
+        cg_tolerance: Optional[float] = None,
     ):
         """Changes the time stepping of the whole world (omitted fields are kept).
 
@@ -512,7 +515,11 @@ class Client:
         ``"auto"``; tolerance: dopri5's error per step, m; max_substeps: cap on steps per frame;
         newton_tolerance: the implicit methods' Newton iteration stops when no particle's
         position defect, or update, is larger, m;
-        newton_iterations: their Newton iterations before a step is retried in halves.
+        newton_iterations: their Newton iterations before a step is retried in halves;
+        newton_must_converge: False takes the iterate after newton_iterations as it is, never
+        retrying (with 1 iteration: the linearised step of production cloth solvers);
+        linear_solver: ``"cholesky"`` (exact) or ``"cg"`` (conjugate gradients stopped at
+        cg_tolerance, a relative residual).
         """
         return await self.command(
             "set_integrator",
@@ -525,6 +532,9 @@ class Client:
             max_substeps=max_substeps,
             newton_tolerance=newton_tolerance,
             newton_iterations=newton_iterations,
+            newton_must_converge=newton_must_converge,
+            linear_solver=linear_solver,
+            cg_tolerance=cg_tolerance,
         )
 
     async def set_cloth_contact(

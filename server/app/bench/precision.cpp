@@ -12,7 +12,6 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <map>
 
 #include "drape/core/scenes.hpp"
 #include "drape/core/simulation.hpp"
@@ -133,8 +132,31 @@ double log_slope(const std::vector<double>& x, const std::vector<double>& y) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
-struct Point {
+// A series of the diagram: a method and how its steps are solved. Every method has one with
+// its defaults; `linearized` is the step production cloth solvers take (Baraff and Witkin 1998,
+// Blender): backward Euler's first Newton iteration taken as it is, its linear system solved by
+// conjugate gradients stopped at a relative residual of 1e-2.
+struct Variant {
+  std::string name;
   Method method;
+  std::vector<int> steps_per_frame;  // the fixed-step sweep (dopri5 sweeps tolerances instead)
+  bool linearized = false;
+};
+
+Stepping variant_stepping(const Variant& variant, double setting, double frame) {
+  Stepping s = fixed_step(variant.method, setting);
+  if (variant.method == Method::dopri5) s.dt = frame, s.tolerance = setting;  // the step is the error control's
+  if (variant.linearized) {
+    s.newton_iterations = 1;
+    s.newton_must_converge = false;
+    s.linear_solver = LinearSolver::cg;
+    s.cg_tolerance = 1e-2;
+  }
+  return s;
+}
+
+struct Point {
+  std::size_t variant;  // index into the variants
   double setting;  // h (s) for fixed steps, tolerance (m) for dopri5
   Run run;
   double max_error = 0, rms_error = 0, energy_error = 0;
@@ -162,29 +184,28 @@ SuiteResult precision_suite(const BenchOptions& o) {
   Table orders{"precision_orders",
                "precision: observed order of the fixed-step methods (slope over the four smallest resolved steps)",
                {{"scene"}, {"method"}, {"observed_order", 3}, {"theory"}, {"dt_from_s", 3}, {"dt_to_s", 3}}};
-  Table targets{"precision_targets",
-                "precision: cheapest run reaching each target max error (wall s per method; - : not reached)",
-                {{"scene"}, {"target_m", 2}, {"cheapest"}, {"setting", 3}}};
-  for (Method m : all_methods()) targets.columns.push_back({std::string(method_name(m)) + "_s", 3});
-
   // Steps per 0.01 s frame: h = 0.01 / n. The sweeps start where a method first takes a stable
   // step on these scenes and end where the error reaches the reference's resolution.
   const int top = o.quick ? 4 : 16;  // the quick sweep stops 4 times earlier
-  const std::map<Method, std::vector<int>> steps_per_frame = [&] {
-    auto doubling = [](int from, int to) {
-      std::vector<int> n;
-      for (int k = from; k <= to; k *= 2) n.push_back(k);
-      return n;
-    };
-    return std::map<Method, std::vector<int>>{{Method::explicit_euler, doubling(64, 1024 * top)},
-                                              {Method::symplectic_euler, doubling(32, 512 * top)},
-                                              {Method::velocity_verlet, doubling(32, 512 * top)},
-                                              {Method::rk4, doubling(16, 128 * top)},
-                                              // From one step per frame; the quick run to 8.
-                                              {Method::backward_euler, doubling(1, o.quick ? 8 : 128)},
-                                              {Method::bdf2, doubling(1, o.quick ? 8 : 128)},
-                                              {Method::implicit_midpoint, doubling(1, o.quick ? 8 : 128)}};
-  }();
+  const auto doubling = [](int from, int to) {
+    std::vector<int> n;
+    for (int k = from; k <= to; k *= 2) n.push_back(k);
+    return n;
+  };
+  const std::vector<int> implicit_sweep = doubling(1, o.quick ? 8 : 128);  // from one step per frame
+  const std::vector<Variant> variants{{"explicit_euler", Method::explicit_euler, doubling(64, 1024 * top)},
+                                      {"symplectic_euler", Method::symplectic_euler, doubling(32, 512 * top)},
+                                      {"velocity_verlet", Method::velocity_verlet, doubling(32, 512 * top)},
+                                      {"rk4", Method::rk4, doubling(16, 128 * top)},
+                                      {"dopri5", Method::dopri5, {}},
+                                      {"backward_euler", Method::backward_euler, implicit_sweep},
+                                      {"bdf2", Method::bdf2, implicit_sweep},
+                                      {"implicit_midpoint", Method::implicit_midpoint, implicit_sweep},
+                                      {"linearized_euler_cg", Method::backward_euler, implicit_sweep, true}};
+  Table targets{"precision_targets",
+                "precision: cheapest run reaching each target max error (wall s per series; - : not reached)",
+                {{"scene"}, {"target_m", 2}, {"cheapest"}, {"setting", 3}}};
+  for (const Variant& variant : variants) targets.columns.push_back({variant.name + "_s", 3});
   const std::vector<double> tolerances =
       o.quick ? std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
               : std::vector<double>{1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
@@ -202,18 +223,21 @@ SuiteResult precision_suite(const BenchOptions& o) {
     const double reference_error = distance_stats(reference.x, half.x).first / (std::pow(2.0, p) - 1.0);
 
     std::vector<Point> points;
-    for (const auto& [method, ns] : steps_per_frame) {
-      if (is_implicit(method) && o.quick && !scene.implicit_in_quick) continue;
-      for (int n : ns) points.push_back({method, frame / n, {}});
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const Variant& variant = variants[v];
+      if (is_implicit(variant.method) && o.quick && !scene.implicit_in_quick) continue;
+      if (variant.method == Method::dopri5) {
+        for (double tol : tolerances) points.push_back({v, tol, {}});
+      } else {
+        for (int n : variant.steps_per_frame) points.push_back({v, frame / n, {}});
+      }
     }
-    for (double tol : tolerances) points.push_back({Method::dopri5, tol, {}});
     for (std::size_t k = 0; k < points.size(); ++k) {
       Point& pt = points[k];
-      progress(o, "precision %s: %s %s %.3g (%zu/%zu)", scene.name.c_str(), std::string(method_name(pt.method)).c_str(),
-               pt.method == Method::dopri5 ? "tolerance" : "dt", pt.setting, k + 1, points.size());
-      Stepping s = fixed_step(pt.method, pt.setting);
-      if (pt.method == Method::dopri5) s.dt = frame, s.tolerance = pt.setting;  // the step is the error control's
-      pt.run = integrate(scene, s);
+      const Variant& variant = variants[pt.variant];
+      progress(o, "precision %s: %s %s %.3g (%zu/%zu)", scene.name.c_str(), variant.name.c_str(),
+               variant.method == Method::dopri5 ? "tolerance" : "dt", pt.setting, k + 1, points.size());
+      pt.run = integrate(scene, variant_stepping(variant, pt.setting, frame));
       std::tie(pt.max_error, pt.rms_error) = distance_stats(pt.run.x, reference.x);
       pt.energy_error = std::abs(pt.run.energy.total() - reference.energy.total());
       pt.resolved = !pt.run.diverged && std::isfinite(pt.max_error) && pt.max_error >= 100 * reference_error;
@@ -223,13 +247,15 @@ SuiteResult precision_suite(const BenchOptions& o) {
               "max position error at t = " + format_number(scene.horizon, 3) + " s (m)"};
     nlohmann::json scene_figures{{"reference_error_m", reference_error}, {"orders", nlohmann::json::object()}};
     double smallest_plotted = INFINITY;
-    for (Method method : all_methods()) {
-      Series series{std::string(method_name(method))};
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const Variant& variant = variants[v];
+      const Method method = variant.method;
+      Series series{variant.name};
       std::vector<double> hs, errors;  // resolved fixed steps, coarse to fine
       for (const Point& pt : points) {
-        if (pt.method != method) continue;
+        if (pt.variant != v) continue;
         const bool dopri = method == Method::dopri5;
-        runs.add({scene.name, std::string(method_name(method)), dopri ? NAN : pt.setting, dopri ? pt.setting : NAN,
+        runs.add({scene.name, variant.name, dopri ? NAN : pt.setting, dopri ? pt.setting : NAN,
                   static_cast<long>(pt.run.steps), static_cast<long>(pt.run.evaluations), pt.run.wall, pt.max_error,
                   pt.rms_error, pt.energy_error, pt.run.max_strain,
                   std::string(pt.run.diverged ? "diverged"
@@ -247,9 +273,9 @@ SuiteResult precision_suite(const BenchOptions& o) {
       const std::vector<double> h_tail(hs.begin() + static_cast<long>(from), hs.end());
       const std::vector<double> e_tail(errors.begin() + static_cast<long>(from), errors.end());
       const double order = log_slope(h_tail, e_tail);
-      orders.add({scene.name, std::string(method_name(method)), order, static_cast<long>(method_order(method)),
-                  h_tail.front(), h_tail.back()});
-      scene_figures["orders"][std::string(method_name(method))] = order;
+      orders.add(
+          {scene.name, variant.name, order, static_cast<long>(method_order(method)), h_tail.front(), h_tail.back()});
+      scene_figures["orders"][variant.name] = order;
     }
     scene_figures["smallest_plotted_error_m"] = smallest_plotted;
     result.plots.push_back(std::move(plot));
@@ -258,13 +284,13 @@ SuiteResult precision_suite(const BenchOptions& o) {
     for (double target : target_errors) {
       std::vector<Cell> row{scene.name, target, std::string("-"), NAN};
       double best = INFINITY;
-      for (Method method : all_methods()) {
+      for (std::size_t v = 0; v < variants.size(); ++v) {
         double cheapest = INFINITY, setting = NAN;
         for (const Point& pt : points)
-          if (pt.method == method && pt.resolved && pt.max_error <= target && pt.run.wall < cheapest)
+          if (pt.variant == v && pt.resolved && pt.max_error <= target && pt.run.wall < cheapest)
             cheapest = pt.run.wall, setting = pt.setting;
         row.push_back(std::isfinite(cheapest) ? cheapest : NAN);  // NAN: not reached, shown as "-"
-        if (cheapest < best) best = cheapest, row[2] = std::string(method_name(method)), row[3] = setting;
+        if (cheapest < best) best = cheapest, row[2] = variants[v].name, row[3] = setting;
       }
       targets.add(std::move(row));
     }

@@ -159,7 +159,8 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
 // contact pass after the step finds it touching) and the step solved again, up to
 // kMostContactRounds times; what is still inside after that is left to the contact pass.
 bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start) {
-  const detail::NewtonSettings newton{stepping.newton_tolerance, stepping.newton_iterations};
+  const detail::NewtonSettings newton{stepping.newton_tolerance, stepping.newton_iterations,
+                                      stepping.newton_must_converge, stepping.linear_solver, stepping.cg_tolerance};
   ClothData& d = e.data;
   planes.clear();
   for (const auto& [p, normal] : e.held) {

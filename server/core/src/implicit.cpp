@@ -99,11 +99,15 @@ ImplicitOutcome converged_after(const StepContext& ctx, int iterations) {
 }
 
 // The first guess: the velocity at the stage's time tau, extrapolated along the last step's
-// change, v + tau / h_prev (v - v_prev); without a last step, v. A held particle's part along
-// its normal is the speed that keeps it on its plane (and stays so: updates have none).
-void first_guess(const Stage& stage, const Field3& v, const StepHistory& history, ImplicitBuffers& b) {
+// change, v + tau / h_prev (v - v_prev); without a last step, or for an iteration that need not
+// converge, w_hat (v but for BDF2): the linearised step linearises about the step's start, where
+// the extrapolated guess lets its error feed on itself (the stiff cloth at one step per frame
+// then stretches by 190 % within 0.5 s). A held particle's part along its normal is the speed
+// that keeps it on its plane (and stays so: updates have none).
+void first_guess(const Stage& stage, const Field3& v, const StepHistory& history, const NewtonSettings& newton,
+                 ImplicitBuffers& b) {
   b.w = b.w_hat;
-  if (history.h > 0.0) {
+  if (history.h > 0.0 && newton.must_converge) {
     if (stage.formula == Method::implicit_midpoint) {
       b.w = 0.5 * (v + history.v);
     } else {
@@ -116,38 +120,55 @@ void first_guess(const Stage& stage, const Field3& v, const StepHistory& history
   }
 }
 
+// Fills A at the stage state b.xs and factors it, or preconditions it for conjugate gradients.
+// For the factorisation, the exact A, or where it is indefinite the projected one (its update
+// is then no wild jump along a direction of negative curvature); for conjugate gradients, the
+// projected one. False if even the projected A does not factor.
+bool prepare_matrix(const StepContext& ctx, ImplicitBuffers& b, const Stage& stage, LinearSolver solver) {
+  const bool gradient = stage.formula == Method::implicit_midpoint;
+  const auto assemble = [&](bool projected) {
+    b.system.begin(b.fixed, ctx.model.mass);
+    for (const ImplicitBuffers::Hold& hold : b.holds) b.system.hold(hold.particle, hold.normal);
+    assemble_step_matrix(ctx.model, b.xs, stage.beta, gradient ? stage.x_start : nullptr, projected, b.system);
+  };
+  if (solver == LinearSolver::cg) {
+    assemble(true);
+    b.system.precondition();
+    return true;
+  }
+  for (const bool projected : {false, true}) {
+    assemble(projected);
+    const bool factored = b.system.factor();
+    ++ctx.counters.factorizations;
+    if (factored && !b.system.indefinite()) return true;
+  }
+  return false;
+}
+
 // Newton's iteration on the stage equation (implicit.hpp), from first_guess() or, if `resume`,
 // from the iterate in b.w.
 ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& stage, double t0, const Field3& v,
                             const StepHistory& history, const NewtonSettings& newton, bool resume) {
   ImplicitBuffers& b = ws.implicit;
   const int n = ctx.model.particle_count();
-  if (!resume) first_guess(stage, v, history, b);
+  if (!resume) first_guess(stage, v, history, newton, b);
   Residual now = residual(ctx, ws, stage, t0);
   bool refresh = true;
   for (int it = 0;; ++it) {
     if (!std::isfinite(now.defect) || !std::isfinite(now.norm2)) return ImplicitOutcome::non_finite;
     if (now.defect <= newton.tolerance) return converged_after(ctx, it);
     if (it == newton.iterations) {
+      if (!newton.must_converge) return converged_after(ctx, it);
       ctx.counters.newton_iterations += static_cast<std::uint64_t>(it);
       return ImplicitOutcome::not_converged;
     }
     const double started = seconds(ctx.clock);
-    if (refresh) {
-      // The exact A; where it is indefinite, the projected one (its update is then no wild
-      // jump along a direction of negative curvature).
-      const bool gradient = stage.formula == Method::implicit_midpoint;
-      for (const bool projected : {false, true}) {
-        b.system.begin(b.fixed, ctx.model.mass);
-        for (const ImplicitBuffers::Hold& hold : b.holds) b.system.hold(hold.particle, hold.normal);
-        assemble_step_matrix(ctx.model, b.xs, stage.beta, gradient ? stage.x_start : nullptr, projected, b.system);
-        const bool factored = b.system.factor();
-        ++ctx.counters.factorizations;
-        if (factored && !b.system.indefinite()) break;
-        if (projected) return ImplicitOutcome::not_converged;
-      }
+    if (refresh && !prepare_matrix(ctx, b, stage, newton.solver)) return ImplicitOutcome::not_converged;
+    if (newton.solver == LinearSolver::cg) {  // now Newton's update
+      ctx.counters.cg_iterations += static_cast<std::uint64_t>(b.system.solve_iteratively(b.rhs, newton.cg_tolerance));
+    } else {
+      b.system.solve(b.rhs);
     }
-    b.system.solve(b.rhs);  // now Newton's update
     ++ctx.counters.linear_solves;
     ctx.counters.linear_seconds += seconds(ctx.clock) - started;
     double largest = 0.0;  // m/s: the update's largest component
@@ -169,14 +190,16 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
       return converged_after(ctx, it + 1);
     }
     b.w_last = b.w;
-    // The update, shortened to the reach (a trust region), then halved while it grows |r|.
+    // The update, shortened to the reach (a trust region), then halved while it grows |r|; an
+    // iteration that need not converge takes it whole (the linearised step, implicit.hpp).
     const double reach = kMostReachPerSpacing * std::min(ctx.model.cell_u, ctx.model.cell_v);
-    double fraction = stage.beta * largest > reach ? reach / (stage.beta * largest) : 1.0;
+    const bool guarded = newton.must_converge;
+    double fraction = guarded && stage.beta * largest > reach ? reach / (stage.beta * largest) : 1.0;
     Residual next;
     for (int halving = 0;; ++halving) {
       b.w = b.w_last + fraction * b.delta;
       next = residual(ctx, ws, stage, t0);
-      if (next.norm2 <= now.norm2 || halving == kMostHalvings) break;
+      if (!guarded || next.norm2 <= now.norm2 || halving == kMostHalvings) break;
       fraction *= 0.5;
     }
     refresh = !(next.norm2 <= kRefreshContraction * kRefreshContraction * now.norm2);

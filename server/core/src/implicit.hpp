@@ -44,6 +44,10 @@
 // A is the exact Jacobian where that is positive definite, and the projected one (jacobian.hpp)
 // where its factorisation has a negative pivot: there the exact update jumps along directions
 // of negative curvature, by metres in a 1 ms step of a silk cloth pressed against a box.
+// Conjugate gradients (LinearSolver::cg) need a positive definite A and cannot tell an
+// indefinite one: they always take the projected A, and stop at a relative residual, so that
+// each update solves the linearised equation only approximately (an inexact Newton iteration,
+// which converges linearly, by about cg_tolerance per iteration, to the same solution).
 // A is refactored at the first iteration and after any iteration that shrank |r| (the norm
 // |r|^2 = sum_p m_p |r_p|^2 over free particles) by less than kRefreshContraction; otherwise the
 // last factorisation is reused (the simplified Newton iteration: the same solution, each
@@ -55,6 +59,11 @@
 // cloth at one step per frame it saves 10-50 % of backward Euler's and BDF2's work and most
 // of their halved steps (a compressed spring's negative transverse stiffness makes A nearly
 // singular, and the full update then flings particles by tens of centimetres).
+// An iteration that need not converge (NewtonSettings::must_converge off) takes each update
+// whole, and its iterate after the last iteration as the solution: with one iteration, the
+// linearised backward Euler step of Baraff and Witkin (1998) that production cloth solvers
+// take, one linear solve per step, exact for linear forces and otherwise off by the
+// linearisation's error (which the trust region and halving would only make larger).
 
 #include "drape/core/integrator.hpp"
 #include "stepper.hpp"
@@ -70,6 +79,9 @@ struct StepHistory {
 struct NewtonSettings {
   double tolerance = 1e-6;  // m
   int iterations = 20;
+  bool must_converge = true;  // false: the iterate after `iterations` is taken (Stepping)
+  LinearSolver solver = LinearSolver::cholesky;
+  double cg_tolerance = 1e-3;  // relative residual of a cg solve
 };
 
 // An obstacle's contact plane a particle is held on over a step: n . x' = offset at its end.

@@ -18,7 +18,22 @@ constexpr detail::Named<Method> kMethods[] = {
     {Method::bdf2, "bdf2"},
     {Method::implicit_midpoint, "implicit_midpoint"},
 };
+constexpr detail::Named<LinearSolver> kLinearSolvers[] = {
+    {LinearSolver::cholesky, "cholesky"},
+    {LinearSolver::cg, "cg"},
+};
 }  // namespace
+
+std::string_view linear_solver_name(LinearSolver solver) { return detail::name_of(kLinearSolvers, solver); }
+
+std::optional<LinearSolver> parse_linear_solver(std::string_view name) {
+  return detail::value_of(kLinearSolvers, name);
+}
+
+const std::vector<LinearSolver>& all_linear_solvers() {
+  static const std::vector<LinearSolver> solvers{LinearSolver::cholesky, LinearSolver::cg};
+  return solvers;
+}
 
 std::string_view method_name(Method method) { return detail::name_of(kMethods, method); }
 
@@ -72,6 +87,8 @@ std::string validate(const Stepping& stepping) {
     out << "newton_tolerance must be a number in [1e-12, 0.1] m, got " << stepping.newton_tolerance;
   } else if (stepping.newton_iterations < 1 || stepping.newton_iterations > 1000) {
     out << "newton_iterations must be a whole number in [1, 1000], got " << stepping.newton_iterations;
+  } else if (!std::isfinite(stepping.cg_tolerance) || stepping.cg_tolerance < 1e-12 || stepping.cg_tolerance > 0.5) {
+    out << "cg_tolerance must be a number in [1e-12, 0.5], got " << stepping.cg_tolerance;
   }
   return out.str();
 }

@@ -132,4 +132,16 @@ bool LatticeSystem::factor() {
 
 void LatticeSystem::solve(Eigen::VectorXd& b) const { b = m_ldlt->solve(b); }
 
+void LatticeSystem::precondition() {
+  if (!m_cg) m_cg = std::make_unique<Iterative>();
+  m_cg->compute(m_a);
+}
+
+int LatticeSystem::solve_iteratively(Eigen::VectorXd& b, double tolerance) {
+  m_cg->setTolerance(tolerance);
+  m_cg->setMaxIterations(3 * m_a.rows());
+  b = m_cg->solve(b).eval();
+  return static_cast<int>(m_cg->iterations());
+}
+
 }  // namespace drape::detail

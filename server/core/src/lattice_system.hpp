@@ -18,6 +18,7 @@
 // for scale) and nothing else; with a zero right-hand side their solution is zero. A particle
 // held on an obstacle (hold()) is an unknown only along its contact plane.
 
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <array>
@@ -57,6 +58,12 @@ class LatticeSystem {
   }
   // Factors the values (numerically; the analysis is the shape's). False if a pivot vanishes.
   bool factor();
+  // Readies the values for conjugate gradients instead: the Jacobi preconditioner, 1 / A_ii.
+  void precondition();
+  // Solves A y = b by Jacobi-preconditioned conjugate gradients from y = 0 (A must be positive
+  // definite), in place, until |A y - b| <= tolerance |b| or 3 unknowns() iterations; returns
+  // the iterations taken.
+  int solve_iteratively(Eigen::VectorXd& b, double tolerance);
   // Whether the last factorisation has a negative pivot: A is then indefinite.
   bool indefinite() const { return m_ldlt->vectorD().minCoeff() < 0.0; }
   // Solves A y = b (3 unknowns(), entry 3 unknown(p) + c) with the last factorisation, in place.
@@ -87,6 +94,9 @@ class LatticeSystem {
   double m_fixed_scale = 1.0;
   using Cholesky = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>;
   std::unique_ptr<Cholesky> m_ldlt;  // analysed for the pattern (not copyable: held by pointer)
+  using Iterative =
+      Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::DiagonalPreconditioner<double>>;
+  std::unique_ptr<Iterative> m_cg;
 };
 
 }  // namespace drape::detail

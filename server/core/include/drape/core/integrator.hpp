@@ -26,6 +26,17 @@ int method_order(Method method);
 // Whether the method solves a system of equations each step (unconditionally stable).
 bool is_implicit(Method method);
 
+// How the implicit methods' Newton iteration solves its linear systems A delta = -M r
+// (implicit.hpp, lattice_system.hpp).
+enum class LinearSolver {
+  cholesky,  // sparse LDL^T, its ordering analysed once per lattice shape: exact (to round-off)
+  cg,        // conjugate gradients on the projected (positive definite) A, Jacobi-preconditioned,
+             // from delta = 0 until |A delta + M r| <= cg_tolerance |M r|: an inexact update
+};
+std::string_view linear_solver_name(LinearSolver solver);
+std::optional<LinearSolver> parse_linear_solver(std::string_view name);
+const std::vector<LinearSolver>& all_linear_solvers();
+
 // How a frame of duration T is cut into steps: n = max(1, ceil(T / h)) equal steps of T / n,
 // where h = dt with auto_dt off, and h = min(dt, safety * stable_dt) with it on (the default),
 // stable_dt being the core's stable-step estimate for the cloth (see stability.hpp). A method
@@ -47,8 +58,14 @@ struct Stepping {
   // newton_tolerance, or once an update moves no free particle by more; a step whose iteration
   // has not got there after newton_iterations iterations is retried as two half steps, and so
   // on down to 1/16 of it, before the cloth is declared diverged.
+  // With newton_must_converge off, the iterate after newton_iterations iterations is taken
+  // whatever its defect (never retried): with one iteration and cg at 1e-2, the linearised
+  // backward Euler step of Baraff and Witkin (1998) as production solvers take it.
   double newton_tolerance = 1e-6;  // m, in [1e-12, 1e-1]
   int newton_iterations = 20;      // in [1, 1000]
+  bool newton_must_converge = true;
+  LinearSolver linear_solver = LinearSolver::cholesky;
+  double cg_tolerance = 1e-3;  // cg: relative residual, in [1e-12, 0.5]
 };
 
 // Empty if valid, otherwise a readable reason.

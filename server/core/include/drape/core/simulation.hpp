@@ -142,7 +142,8 @@ struct WorkCounters {
   std::uint64_t contact_rounds = 0;     // steps solved again with the particles that the solution
                                         // put inside an obstacle held on its face
   std::uint64_t factorizations = 0;     // numerical factorisations of a step's matrix
-  std::uint64_t linear_solves = 0;      // solves with a factorisation
+  std::uint64_t linear_solves = 0;      // solves of a step's linear system
+  std::uint64_t cg_iterations = 0;      // conjugate-gradient iterations of those solves (cg only)
   double linear_seconds = 0.0;          // time in assembly, factorisation and solves (0 without a clock)
 };
 
