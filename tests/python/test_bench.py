@@ -83,9 +83,9 @@ class Bench(unittest.TestCase):
         self.assertAlmostEqual(orders[("swing", "symplectic_euler")], 1.0, delta=0.15)
         self.assertAlmostEqual(orders[("swing", "explicit_euler")], 1.0, delta=0.15)
         runs = suite["tables"]["precision"]
-        for scene, figures in suite["figures"].items():
+        for scene in {r["scene"] for r in runs}:
             plotted = [r["max_error_m"] for r in runs if r["scene"] == scene and r["status"] == "ok"]
-            self.assertLessEqual(figures["reference_error_m"], 0.01 * min(plotted), scene)
+            self.assertLessEqual(suite["figures"][scene]["reference_error_m"], 0.01 * min(plotted), scene)
         # Halving RK4's step on the smooth swing divides its error by about 16.
         rk4 = [r for r in runs if r["scene"] == "swing" and r["method"] == "rk4" and r["status"] == "ok"]
         for coarse, fine in zip(rk4[-3:], rk4[-2:]):
@@ -121,6 +121,15 @@ class Bench(unittest.TestCase):
             converged = next(r for r in stiff if r["method"] == "backward_euler" and r["dt_s"] == row["dt_s"])
             self.assertLess(row["force_evaluations"], converged["force_evaluations"], row["dt_s"])
             self.assertLessEqual(row["force_evaluations"], 2 * row["steps"] + 1, row)
+        # 10 s of the undamped stiff cloth at one step per frame: the midpoint rule keeps its
+        # energy, BDF2 loses some (its stiff modes'), backward Euler more (every mode's).
+        energy = {r["method"]: r for r in suite["tables"]["precision_energy"]}
+        self.assertEqual(set(energy), {"backward_euler", "bdf2", "implicit_midpoint", "linearized_euler_cg"})
+        self.assertTrue(all(r["status"] == "ok" for r in energy.values()), energy)
+        change = {m: r["energy_change_of_mgL"] for m, r in energy.items()}
+        self.assertLess(abs(change["implicit_midpoint"]), 0.01)
+        self.assertLess(change["backward_euler"], change["bdf2"])
+        self.assertLess(change["bdf2"], 0.0)
 
     def test_stability(self):
         suite, files = self.run_suite("stability")

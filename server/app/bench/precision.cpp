@@ -163,6 +163,43 @@ struct Point {
   bool resolved = false;  // error >= 100 x the reference's own error bound
 };
 
+// The implicit series' energy over a 10 s undamped swing at one step per frame: the stiff
+// reference cloth (quick: 10 x 10, full: 32 x 32) with no damping at all, released level from
+// two pins; its energy change as a fraction of m g L (its weight over its size, 1.28 J). The
+// midpoint rule's discrete gradient keeps it to Newton's tolerance, BDF2 damps the stiff modes,
+// backward Euler every mode; only the first is checked, the others are reported.
+void energy_study(const BenchOptions& o, const std::vector<Variant>& variants, SuiteResult& result) {
+  const int n = o.quick ? 10 : 32;
+  const int frames = 600;
+  Table table{"precision_energy",
+              "precision: energy over a 10 s undamped swing of the stiff reference cloth at one step per frame",
+              {{"scene"}, {"method"}, {"energy_change_of_mgL", 3}, {"wall_s", 3}, {"status"}}};
+  const std::string scene = "undamped_2e3_" + std::to_string(n);
+  nlohmann::json figures = nlohmann::json::object();
+  double midpoint = NAN;  // the midpoint rule's change, NaN if it diverged
+  for (const Variant& variant : variants) {
+    if (!is_implicit(variant.method)) continue;
+    progress(o, "precision %s: %s, 10 s at one step per frame", scene.c_str(), variant.name.c_str());
+    Simulation sim;
+    sim.set_sleep(SleepSettings{false});
+    const ClothId id = sim.add_cloth(scenes::swinging_cloth(n, 2e3, 0.13 / (double(n) * n), 0.0));
+    sim.set_stepping(variant_stepping(variant, 1.0 / 60.0, 1.0 / 60.0));
+    const double start = sim.energy(id).total();
+    bool diverged = false;
+    const auto began = std::chrono::steady_clock::now();
+    for (int f = 0; f < frames && !diverged; ++f) diverged = !sim.advance(1.0 / 60.0).diverged.empty();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    const double change = (sim.energy(id).total() - start) / (0.13 * 9.81 * 1.0);
+    table.add({scene, variant.name, change, wall, std::string(diverged ? "diverged" : "ok")});
+    figures[variant.name] = diverged ? nlohmann::json(nullptr) : nlohmann::json(change);
+    if (variant.name == "implicit_midpoint" && !diverged) midpoint = change;
+  }
+  result.check(scene + ": the midpoint rule keeps the energy of the undamped swing within 1 % over 10 s",
+               std::abs(midpoint) < 0.01, format_number(100 * midpoint, 3) + " % of m g L");
+  result.tables.push_back(std::move(table));
+  result.figures["energy_" + scene] = std::move(figures);
+}
+
 }  // namespace
 
 SuiteResult precision_suite(const BenchOptions& o) {
@@ -306,6 +343,7 @@ SuiteResult precision_suite(const BenchOptions& o) {
                format_number(rk4_order, 4));
   result.tables = {std::move(runs), std::move(orders), std::move(targets)};
   result.figures = std::move(figures);
+  energy_study(o, variants, result);
   return result;
 }
 
