@@ -205,7 +205,7 @@ void bm_linear_system(benchmark::State& state, LinearPart part, int n, double cg
   const drape::ClothModel model = drape::make_cloth_model(spec);
   const int count = model.particle_count();
   drape::Field3 x = drape::initial_positions(spec) * 1.01;              // 1 % stretch
-  for (int p = 0; p < count; ++p) x(p, 2) = 0.003 * std::sin(1.7 * p);  // rippled
+  for (int p = 0; p < count; ++p) x(p, 1) += 0.003 * std::sin(1.7 * p);  // rippled out of its plane
   const double h = 1.0 / 60.0;
   std::vector<char> fixed(count, 0);
   for (const int p : drape::pin_preset_particles(spec.pins, model)) fixed[p] = 1;
@@ -222,7 +222,7 @@ void bm_linear_system(benchmark::State& state, LinearPart part, int n, double cg
     for (int c = 0; c < 3; ++c) rhs[3 * p + c] = fixed[p] ? 0.0 : model.particle_mass(p) * h * a(p, c);
   }
   fill();
-  if (!system.factor()) state.SkipWithError("the matrix does not factor");
+  if (part == LinearPart::solve && !system.factor()) state.SkipWithError("the matrix does not factor");
   Eigen::VectorXd y;
   std::uint64_t iterations = 0;
   for (auto _ : state) {

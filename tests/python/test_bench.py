@@ -115,8 +115,9 @@ class Bench(unittest.TestCase):
             coarsest = max((r for r in stiff if r["method"] == method), key=lambda r: r["dt_s"])
             self.assertAlmostEqual(coarsest["dt_s"], 1 / 60, delta=1e-9)
             self.assertNotEqual(coarsest["status"], "diverged", coarsest)
-        # The production solvers' linearised step, on the same diagram: one force evaluation per
-        # step (and one to start), fewer than backward Euler's converged iteration takes.
+        # The production solvers' linearised step, on the same diagram: two force evaluations a
+        # step (at its start and after its one update), fewer than backward Euler's converged
+        # iteration takes.
         for row in (r for r in stiff if r["method"] == "linearized_euler_cg"):
             converged = next(r for r in stiff if r["method"] == "backward_euler" and r["dt_s"] == row["dt_s"])
             self.assertLess(row["force_evaluations"], converged["force_evaluations"], row["dt_s"])
@@ -130,6 +131,7 @@ class Bench(unittest.TestCase):
         self.assertLess(abs(change["implicit_midpoint"]), 0.01)
         self.assertLess(change["backward_euler"], change["bdf2"])
         self.assertLess(change["bdf2"], 0.0)
+        self.assertLessEqual(change["linearized_euler_cg"], 0.0)  # never a gain
 
     def test_stability(self):
         suite, files = self.run_suite("stability")

@@ -28,8 +28,10 @@ ClothSpec falling_cloth(int n) {
 }
 
 // Drops a 24 x 24 falling_cloth() onto an obstacle below it and checks every frame that no
-// particle is inside. Returns the lowest particle height at the end.
-double drop_onto(const Obstacle& obstacle, Method method = Method::rk4) {
+// particle is inside. Returns the lowest particle height at the end. With `linearised`, the
+// implicit method takes the linearised step with conjugate gradients at 1e-2 (the production
+// solvers'), which solves once per step and once more per contact round (at most two a step).
+double drop_onto(const Obstacle& obstacle, Method method = Method::rk4, bool linearised = false) {
   Simulation sim;
   const ClothId id = sim.add_cloth(falling_cloth(24));
   sim.add_obstacle(obstacle);
@@ -37,6 +39,12 @@ double drop_onto(const Obstacle& obstacle, Method method = Method::rk4) {
   stepping.method = method;
   stepping.auto_dt = true;
   if (is_implicit(method)) stepping.dt = 1.0 / 120.0;  // two steps per frame: no stability limit
+  if (linearised) {
+    stepping.newton_iterations = 1;
+    stepping.newton_must_converge = false;
+    stepping.linear_solver = LinearSolver::cg;
+    stepping.cg_tolerance = 1e-2;
+  }
   sim.set_stepping(stepping);
   double worst = 0.0;
   for (int frame = 0; frame < 90; ++frame) {
@@ -45,6 +53,13 @@ double drop_onto(const Obstacle& obstacle, Method method = Method::rk4) {
   }
   EXPECT_FALSE(sim.health(id).diverged) << sim.health(id).reason;
   EXPECT_LT(worst, 1e-9) << obstacle_shape_name(obstacle.shape) << ", " << method_name(method);
+  if (linearised) {
+    const WorkCounters& c = sim.counters();
+    EXPECT_EQ(c.newton_failures, 0u);
+    // One solve a step taken, and steps counts a step taken again for a contact round too.
+    EXPECT_EQ(c.linear_solves, c.steps);
+    EXPECT_LE(c.contact_rounds, 2 * (c.steps - c.contact_rounds));
+  }
   return sim.positions(id).col(1).minCoeff();
 }
 
@@ -228,6 +243,7 @@ TEST(Collisions, ImplicitMethodsDropOntoASphereAndTheGround) {
   for (Method method : {Method::backward_euler, Method::bdf2, Method::implicit_midpoint}) {
     EXPECT_LT(drop_onto(ball, method), 0.2) << method_name(method);
   }
+  EXPECT_LT(drop_onto(ball, Method::backward_euler, true), 0.2) << "linearised";
   EXPECT_NEAR(drop_onto(ground, Method::bdf2), 0.1, 1e-9);
 }
 

@@ -337,7 +337,19 @@ TEST(Implicit, PinsAndGrabsMoveAsPrescribed) {
 
 // The same bits on one thread and on two (two bands of rows).
 TEST(Implicit, SameBitsOnAnyThreadCount) {
-  for (Method method : kImplicit) {
+  // Every method with the factorisation; backward Euler also with conjugate gradients, converged
+  // and as the linearised step.
+  struct Case {
+    Method method;
+    LinearSolver solver;
+    bool must_converge;
+  };
+  const Case cases[] = {{Method::backward_euler, LinearSolver::cholesky, true},
+                        {Method::bdf2, LinearSolver::cholesky, true},
+                        {Method::implicit_midpoint, LinearSolver::cholesky, true},
+                        {Method::backward_euler, LinearSolver::cg, true},
+                        {Method::backward_euler, LinearSolver::cg, false}};
+  for (const Case& c : cases) {
     std::uint64_t hashes[2];
     ThreadPool pool(2);
     for (int run = 0; run < 2; ++run) {
@@ -346,14 +358,18 @@ TEST(Implicit, SameBitsOnAnyThreadCount) {
       spec.forces.wind = {WindModel::aerodynamic, Vec3(0.0, 0.0, 3.0), 0.5};
       sim.add_cloth(spec);
       Stepping stepping;
-      stepping.method = method;
+      stepping.method = c.method;
       stepping.substeps = 2;
+      stepping.linear_solver = c.solver;
+      stepping.newton_must_converge = c.must_converge;
+      if (!c.must_converge) stepping.newton_iterations = 1;
       sim.set_stepping(stepping);
       if (run == 1) sim.set_executor(&pool, 1);
       test::run_frames(sim, 20, 1.0 / 60.0);
       hashes[run] = test::state_hash(sim);
     }
-    EXPECT_EQ(hashes[0], hashes[1]) << method_name(method);
+    EXPECT_EQ(hashes[0], hashes[1]) << method_name(c.method) << " " << linear_solver_name(c.solver) << " "
+                                    << c.must_converge;
   }
 }
 
@@ -392,23 +408,29 @@ TEST(Implicit, ConjugateGradientsSolveTheStepsSystemToTheirTolerance) {
   detail::LatticeSystem system;
   system.shape(model.nx, model.ny, {});
   system.begin(fixed, model.mass);
-  system.hold(n / 2, Vec3(0.0, 1.0, 0.0));  // one particle held on a plane, as on an obstacle
+  const Vec3 normal = Vec3(0.3, 1.0, -0.2).normalized();
+  system.hold(n / 2, normal);  // one particle held on a tilted plane, as on an obstacle
   detail::assemble_step_matrix(model, x, 1.0 / 60.0, nullptr, true, system);
   const Eigen::SparseMatrix<double> a = system.lower().selfadjointView<Eigen::Lower>();
   Eigen::VectorXd b(3 * n);
   for (int k = 0; k < 3 * n; ++k) b[k] = fixed[k / 3] ? 0.0 : std::cos(0.37 * k);
-  b.segment<3>(3 * (n / 2)).y() = 0.0;  // no right-hand side along the held particle's normal
+  b.segment<3>(3 * (n / 2)) -= normal.dot(b.segment<3>(3 * (n / 2))) * normal;  // none along its normal
   ASSERT_TRUE(system.factor());
   Eigen::VectorXd exact = b;
   system.solve(exact);
+  EXPECT_LT(std::abs(normal.dot(exact.segment<3>(3 * (n / 2)))), 1e-12 * exact.norm());  // the filter's
   for (const double tolerance : {1e-2, 1e-8}) {
     system.precondition();
     Eigen::VectorXd y = b;
     const int iterations = system.solve_iteratively(y, tolerance);
     EXPECT_GT(iterations, 0);
     EXPECT_LE((a * y - b).norm(), tolerance * b.norm()) << tolerance;
-    // |y - y*| <= |A^-1| |A y - b|, and |A^-1| <= 1 / min_i A_ii's scale: within 1e3 of it here.
-    EXPECT_LE((y - exact).norm(), 1e3 * tolerance * exact.norm()) << tolerance;
+    // |y - y*| <= |A^-1| |A y - b|, and the projected A is at least the masses (its stiffness
+    // and damping parts are positive semidefinite; fixed rows and the held normal have m):
+    // |A^-1| <= 1 / m_min.
+    double lightest = model.mass;
+    for (int p = 0; p < n; ++p) lightest = std::min(lightest, model.particle_mass(p));
+    EXPECT_LE((y - exact).norm(), tolerance * b.norm() / lightest) << tolerance;
   }
 }
 

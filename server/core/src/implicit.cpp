@@ -178,7 +178,8 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
         b.delta(p, c) = b.fixed[p] ? 0.0 : b.rhs[3 * u + c];
         if (!std::isfinite(b.delta(p, c))) return ImplicitOutcome::non_finite;
       }
-      if (b.hold_of[p] >= 0) {  // exactly on the plane (the solve leaves round-off along n)
+      if (b.hold_of[p] >= 0) {  // exactly on the plane (the solve leaves round-off along n, or
+                                // conjugate gradients their error)
         const Vec3& normal = b.holds[b.hold_of[p]].normal;
         const Vec3 d = b.delta.row(p).transpose();
         b.delta.row(p) -= (normal.dot(d) * normal).transpose().array();
@@ -235,7 +236,9 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
   for (int round = 0;; ++round) {
     const ImplicitOutcome outcome = solve_stage(ctx, ws, stage, t0, v, history, newton, round > 0);
     if (outcome != ImplicitOutcome::converged) return outcome;
-    if (round == kMostReleaseRounds || !release_pulled(b, stage.beta, newton.tolerance)) break;
+    // An iteration that need not converge keeps its holds: its residual is its linearisation's
+    // error, no measure of a pull.
+    if (!newton.must_converge || round == kMostReleaseRounds || !release_pulled(b, stage.beta, newton.tolerance)) break;
   }
   if (stage.formula == Method::implicit_midpoint) {
     ws.x_out = x + h * b.w;

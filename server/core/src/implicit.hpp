@@ -47,7 +47,8 @@
 // Conjugate gradients (LinearSolver::cg) need a positive definite A and cannot tell an
 // indefinite one: they always take the projected A, and stop at a relative residual, so that
 // each update solves the linearised equation only approximately (an inexact Newton iteration,
-// which converges linearly, by about cg_tolerance per iteration, to the same solution).
+// which converges linearly to the same solution, at a rate bounded by cg_tolerance and by how
+// far the projected, possibly reused A is from the exact Jacobian).
 // A is refactored at the first iteration and after any iteration that shrank |r| (the norm
 // |r|^2 = sum_p m_p |r_p|^2 over free particles) by less than kRefreshContraction; otherwise the
 // last factorisation is reused (the simplified Newton iteration: the same solution, each
@@ -59,11 +60,16 @@
 // cloth at one step per frame it saves 10-50 % of backward Euler's and BDF2's work and most
 // of their halved steps (a compressed spring's negative transverse stiffness makes A nearly
 // singular, and the full update then flings particles by tens of centimetres).
-// An iteration that need not converge (NewtonSettings::must_converge off) takes each update
-// whole, and its iterate after the last iteration as the solution: with one iteration, the
-// linearised backward Euler step of Baraff and Witkin (1998) that production cloth solvers
-// take, one linear solve per step, exact for linear forces and otherwise off by the
-// linearisation's error (which the trust region and halving would only make larger).
+// An iteration that need not converge (NewtonSettings::must_converge off) starts from w_hat,
+// takes each update whole, and its iterate after the last iteration as the solution, keeping
+// every hold (no release rounds): with one iteration, a linearised backward Euler step like
+// Baraff and Witkin's (1998) that production cloth solvers take, one linear solve per step
+// (and one more per contact round, Simulation::World::step_implicit, when the step put a
+// particle inside an obstacle), exact for linear forces and otherwise off by the
+// linearisation's error (which the trust region and halving would only make larger). Its
+// forces and A are taken at x_hat + beta w_hat (backward Euler: the explicit predictor
+// x + h v), where Baraff and Witkin take them at x and add the h^2 dF/dx v term; the two agree
+// to first order in h.
 
 #include "drape/core/integrator.hpp"
 #include "stepper.hpp"

@@ -61,8 +61,8 @@ class LatticeSystem {
   // Readies the values for conjugate gradients instead: the Jacobi preconditioner, 1 / A_ii.
   void precondition();
   // Solves A y = b by Jacobi-preconditioned conjugate gradients from y = 0 (A must be positive
-  // definite), in place, until |A y - b| <= tolerance |b| or 3 unknowns() iterations; returns
-  // the iterations taken.
+  // definite), in place, until |A y - b| <= tolerance |b| or 9 unknowns() iterations (three
+  // times A's size, the bound of exact arithmetic, for round-off); returns the iterations taken.
   int solve_iteratively(Eigen::VectorXd& b, double tolerance);
   // Whether the last factorisation has a negative pivot: A is then indefinite.
   bool indefinite() const { return m_ldlt->vectorD().minCoeff() < 0.0; }
