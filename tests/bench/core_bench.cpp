@@ -302,10 +302,7 @@ void register_benchmarks() {
   for (const int n : {32, 64, 128}) {
     drape::Stepping linearized;
     linearized.method = drape::Method::backward_euler;
-    linearized.newton_iterations = 1;
-    linearized.newton_must_converge = false;
-    linearized.linear_solver = drape::LinearSolver::cg;
-    linearized.cg_tolerance = 1e-2;
+    drape::use_linearised_step(linearized);
     const std::string name = "BM_LinearizedEuler/" + std::to_string(n);
     benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
       bm_implicit_frame(state, linearized, n);

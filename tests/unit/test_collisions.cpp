@@ -39,12 +39,7 @@ double drop_onto(const Obstacle& obstacle, Method method = Method::rk4, bool lin
   stepping.method = method;
   stepping.auto_dt = true;
   if (is_implicit(method)) stepping.dt = 1.0 / 120.0;  // two steps per frame: no stability limit
-  if (linearised) {
-    stepping.newton_iterations = 1;
-    stepping.newton_must_converge = false;
-    stepping.linear_solver = LinearSolver::cg;
-    stepping.cg_tolerance = 1e-2;
-  }
+  if (linearised) use_linearised_step(stepping);
   sim.set_stepping(stepping);
   double worst = 0.0;
   for (int frame = 0; frame < 90; ++frame) {

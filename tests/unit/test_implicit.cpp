@@ -471,10 +471,7 @@ TEST(Implicit, TheLinearisedStepSolvesOnceAStepAndStaysBounded) {
   Stepping stepping;
   stepping.method = Method::backward_euler;
   stepping.substeps = 1;
-  stepping.newton_iterations = 1;
-  stepping.newton_must_converge = false;
-  stepping.linear_solver = LinearSolver::cg;
-  stepping.cg_tolerance = 1e-2;
+  use_linearised_step(stepping);
   sim.set_stepping(stepping);
   double most_strain = 0.0;
   for (int frame = 0; frame < 60; ++frame) {

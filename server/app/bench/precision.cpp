@@ -146,12 +146,7 @@ struct Variant {
 Stepping variant_stepping(const Variant& variant, double setting, double frame) {
   Stepping s = fixed_step(variant.method, setting);
   if (variant.method == Method::dopri5) s.dt = frame, s.tolerance = setting;  // the step is the error control's
-  if (variant.linearized) {
-    s.newton_iterations = 1;
-    s.newton_must_converge = false;
-    s.linear_solver = LinearSolver::cg;
-    s.cg_tolerance = 1e-2;
-  }
+  if (variant.linearized) use_linearised_step(s);
   return s;
 }
 

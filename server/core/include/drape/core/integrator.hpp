@@ -80,4 +80,14 @@ inline Stepping fixed_step(Method method, double dt) {
   return s;
 }
 
+// Makes s the production cloth solvers' step (Baraff and Witkin 1998; Blender): one Newton
+// iteration taken as it is, its linear system solved by conjugate gradients stopped at a
+// relative residual of 1e-2 (with backward Euler, the linearised backward Euler step).
+inline void use_linearised_step(Stepping& s) {
+  s.newton_iterations = 1;
+  s.newton_must_converge = false;
+  s.linear_solver = LinearSolver::cg;
+  s.cg_tolerance = 1e-2;
+}
+
 }  // namespace drape
