@@ -48,14 +48,14 @@ cat "$container_log"
 echo "== AddressSanitizer + UBSan tests =="
 # The contact scenes that check every frame with the exact (multiprecision) intersection count,
 # the run of every shipped scene (the fold, the stack and the twist among them), and the implicit
-# methods' golden run, order study, drops, 1000 stiff frames and 10 s energy run run in the
+# methods' golden runs, order study, drops, 1000 stiff frames and 10 s energy run run in the
 # Release build only: sanitized, each takes a minute or many. Their cheaper siblings (bad input,
 # the intersection check's own cases, layers on a slope, turning edges and spinning obstacles,
 # the other Implicit.* tests) run here. The Python tests run in the Release build: against a sanitized server the default cloth,
 # whose hanging corners fold and are searched for self-contact every step, no longer keeps 60
 # frames/s, which the client's streaming test assumes; the server's own paths run sanitized in
 # the C++ server and process tests.
-heavy='Determinism\.ImplicitGoldenHashIsIndependentOfThreadsAndBands|Convergence\.ImplicitMethodsHaveTheirOrder|Collisions\.(ImplicitMethodsDropOntoASphereAndTheGround|ImplicitMethodsAtOneStepPerFrameLandOnAThinBoxNotThroughIt)|Implicit\.(StableAtOneStepPerFrameOnAVeryStiffCloth|TheMidpointRuleKeepsTheEnergyOfAnUndampedCloth)|ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging'
+heavy='Determinism\.(Implicit|ErrorControlled)GoldenHashIsIndependentOfThreadsAndBands|Convergence\.ImplicitMethodsHaveTheirOrder|Collisions\.(ImplicitMethodsDropOntoASphereAndTheGround|ImplicitMethodsAtOneStepPerFrameLandOnAThinBoxNotThroughIt)|Implicit\.(StableAtOneStepPerFrameOnAVeryStiffCloth|TheMidpointRuleKeepsTheEnergyOfAnUndampedCloth)|ClothContact\.(StackedClothsStaySeparated|FoldedClothUnderAWeightNeverIntersectsItself|SameBitsOnAnyThreadCountAndAcrossRestore|DroppedPatchRestsAtTheThicknessAtAnySpeed)|ShippedScenes\.EveryOneLoadsAndRunsWithoutDiverging'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --preset asan -j2 -E "$paced|$heavy" -LE 'web|browser|container|bench|python'
 

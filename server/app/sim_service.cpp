@@ -157,7 +157,7 @@ void SimService::run() {
     m_window.sim_time += 1.0 / m_options.rate;
     m_window.step_seconds += std::chrono::duration<double>(end - begin).count();
     m_window.max_substeps = std::max(m_window.max_substeps, m_world.last_report().substeps);
-    note_newton_work();
+    note_step_work();
     publish_frame();
     record_frame(true);
     if (!diverged.empty()) report_divergence(diverged);
@@ -217,7 +217,7 @@ void SimService::publish_world(std::uint32_t shown_at) {
   m_output.world_changed(std::move(update));
 }
 
-void SimService::note_newton_work() {
+void SimService::note_step_work() {
   const WorkCounters& now = m_world.simulation().counters();
   // A world loaded since the last frame counts from zero again.
   const auto since = [](auto current, auto last) { return current >= last ? current - last : current; };
@@ -225,6 +225,7 @@ void SimService::note_newton_work() {
   m_window.newton_failures += since(now.newton_failures, m_last_counters.newton_failures);
   m_window.cg_iterations += since(now.cg_iterations, m_last_counters.cg_iterations);
   m_window.linear_seconds += since(now.linear_seconds, m_last_counters.linear_seconds);
+  m_window.rejected_steps += since(now.rejected_steps, m_last_counters.rejected_steps);
   m_last_counters = now;
 }
 
@@ -325,6 +326,7 @@ void SimService::publish_stats(Clock::time_point now) {
              {"realtime_factor", wall > 0 ? m_window.sim_time / wall : 0.0},
              {"step_ms", frames > 0 ? 1e3 * m_window.step_seconds / frames : 0.0},
              {"substeps", m_window.max_substeps},
+             {"rejected_steps", m_window.rejected_steps},
              {"newton",
               {{"iterations", frames > 0 ? static_cast<double>(m_window.newton_iterations) / frames : 0.0},
                {"failures", m_window.newton_failures},

@@ -56,8 +56,8 @@ class SimService : public net::CommandSink {
   bool apply_queued();                         // true if the world changed; sends the new state, then the replies
   void publish_world(std::uint32_t shown_at);  // index of the first frame showing this state
   void publish_frame();
-  // Adds the implicit methods' Newton work of the frame just advanced to the window.
-  void note_newton_work();
+  // Adds the frame just advanced's Newton work and rejected steps to the window.
+  void note_step_work();
   void record_frame(bool advanced);
   void publish_stats(Clock::time_point now);
   void report_divergence(const std::vector<DivergenceReport>& reports);
@@ -92,6 +92,7 @@ class SimService : public net::CommandSink {
     std::uint64_t newton_failures = 0;
     std::uint64_t cg_iterations = 0;
     double linear_seconds = 0.0;
+    std::uint64_t rejected_steps = 0;  // by the error control (dopri5; implicit with auto_dt)
   } m_window;
   WorkCounters m_last_counters;  // the simulation's counters after the last frame
 };

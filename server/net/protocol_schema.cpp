@@ -307,16 +307,23 @@ std::vector<Field> integrator_fields() {
   Field substeps;
   substeps.name = "substeps";
   substeps.kind = Kind::steps_or_auto;
-  substeps.doc = "steps per frame, or \"auto\": as many as dt and the stable-step estimate need";
+  substeps.doc =
+      "steps per frame, or \"auto\": as many as dt and the stable-step estimate (implicit methods: the error "
+      "control) need";
   substeps.min = 1;
   substeps.max = 100000;
   substeps.default_value = "\"auto\"";
   return {choice("method", "integrator", method_names(), "rk4"),
           number("dt", "s", "largest step", 1e-9, 1, false, "1/600"),
-          boolean("auto_dt", "keep every step under safety * stable_dt", "true"),
+          boolean("auto_dt",
+                  "keep every step under safety * stable_dt; implicit methods: choose it by an error control against "
+                  "tolerance",
+                  "true"),
           substeps,
           number("safety", "", "fraction of the stable-step estimate used with auto_dt", 0, 1, true, "0.8"),
-          number("tolerance", "m", "dopri5: error allowed per step", 1e-12, 1e-1, false, "1e-6"),
+          number("tolerance", "m",
+                 "dopri5, and the implicit methods with auto_dt: error allowed per step (relative above 1 m)", 1e-12,
+                 1e-1, false, "1e-6"),
           integer("max_substeps", "cap on steps per frame", 1, 1e6, "100000"),
           number("newton_tolerance", "m",
                  "implicit methods: Newton's iteration stops when no particle's position defect, or update, is larger",

@@ -232,6 +232,17 @@ TEST_F(Server, ObstaclesAndIntegratorChangesAppearInTheState) {
   refused(*c, {{"type", "remove_obstacle"}, {"obstacle", id}}, "unknown_obstacle");
 }
 
+// With auto_dt an implicit method's step is error-controlled: at a tight tolerance the first steps
+// of a frame are rejected (and taken again as halves), and stats count them.
+TEST_F(Server, StatsCountTheStepsTheErrorControlRejects) {
+  start();
+  auto c = connect();
+  ok(*c, {{"type", "set_integrator"}, {"method", "bdf2"}, {"dt", 1.0 / 60.0}, {"tolerance", 1e-8}});
+  const auto stats = c->wait_json("stats", kWait, [](const json& s) { return s["rejected_steps"] > 0; });
+  ASSERT_TRUE(stats) << "no rejected step";
+  EXPECT_EQ((*stats)["cloths"][0]["substeps"] > 1, true) << "the controller proposes steps under a frame";
+}
+
 TEST_F(Server, SubscribeChoosesRateAndEncoding) {
   start();
   auto c = connect();

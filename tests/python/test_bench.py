@@ -108,6 +108,16 @@ class Bench(unittest.TestCase):
         for method in ("bdf2", "implicit_midpoint"):
             for second, first in zip(implicit[method], implicit["backward_euler"]):
                 self.assertLess(second["max_error_m"], first["max_error_m"], (method, second["dt_s"]))
+        # BDF2 under its error control (bdf2_auto: steps of at most a frame, a sweep of
+        # tolerances): tighter tolerances take more steps, for a smaller error on the swing (at
+        # 1e-6 about that of fixed steps of 1/8 frame, in fewer steps).
+        auto = sorted((r for r in runs if r["scene"] == "swing" and r["method"] == "bdf2_auto"),
+                      key=lambda r: -r["tolerance_m"])
+        self.assertEqual(len(auto), 4)
+        self.assertEqual([r["steps"] for r in auto], sorted(r["steps"] for r in auto))
+        self.assertLess(4 * auto[-1]["max_error_m"], auto[0]["max_error_m"])
+        self.assertLess(auto[-1]["steps"], implicit["bdf2"][-1]["steps"])
+        self.assertLess(auto[-1]["max_error_m"], 1.1 * implicit["bdf2"][-1]["max_error_m"])
         # The stiff cloth: the implicit methods step it at one step per frame without diverging.
         stiff = [r for r in runs if r["scene"].startswith("stiff_")]
         self.assertTrue(stiff)

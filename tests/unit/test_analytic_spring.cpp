@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "test_support.hpp"
 
@@ -31,6 +33,8 @@ struct Oscillator {
     Stepping stepping;
     stepping.method = method;
     stepping.dt = dt;
+    stepping.auto_dt = !is_implicit(method);  // the implicit methods' auto step is error-controlled:
+                                              // steps of exactly dt, unless a test turns it on
     stepping.tolerance = tolerance;
     // The implicit methods' iteration at its tightest (one update a step: the spring is linear).
     stepping.newton_tolerance = 1e-12;
@@ -171,6 +175,37 @@ TEST(AnalyticSpring, SecondOrderMethodsFollowTheDampedSolution) {
   for (Method method : {Method::bdf2, Method::implicit_midpoint}) {
     Oscillator o(method, zeta * 2.0 * std::sqrt(kStiffness * kMass), kStep);
     EXPECT_LT(max_error(o, zeta), 0.04 * kAmplitude) << method_name(method);
+  }
+}
+
+// The implicit methods' error control (auto_dt) keeps each step's local error at the tolerance,
+// so that a method of order p errs globally like tol^(p / (p + 1)) in tol^(-1 / (p + 1)) steps:
+// a hundredfold tighter tolerance gives backward Euler 10 times, BDF2 and the midpoint rule 21.5
+// times less error, in 10 and 4.6 times as many steps.
+TEST(AnalyticSpring, TheImplicitErrorControlErrsInProportionToItsTolerance) {
+  const double loose = 1e-6, tight = 1e-8;
+  for (Method method : {Method::backward_euler, Method::bdf2, Method::implicit_midpoint}) {
+    const auto run = [&](double tolerance, std::uint64_t& steps) {
+      Oscillator o(method, 0.0, 1.0, tolerance);  // steps of at most a frame (10 kStep)
+      Stepping stepping = o.sim.stepping();
+      stepping.auto_dt = true;
+      o.sim.set_stepping(stepping);
+      const double error = max_error(o, 0.0);
+      steps = o.sim.counters().steps;
+      return error;
+    };
+    std::uint64_t loose_steps = 0, tight_steps = 0;
+    const double loose_error = run(loose, loose_steps), tight_error = run(tight, tight_steps);
+    const double p = method_order(method), exponent = p / (p + 1.0);
+    const double error_exponent = std::log(loose_error / tight_error) / std::log(loose / tight);
+    const double steps_exponent =
+        std::log(static_cast<double>(tight_steps) / static_cast<double>(loose_steps)) / std::log(loose / tight);
+    std::printf("%s: error %.3g -> %.3g (exponent %.3f), steps %llu -> %llu (exponent %.3f)\n",
+                std::string(method_name(method)).c_str(), loose_error, tight_error, error_exponent,
+                static_cast<unsigned long long>(loose_steps), static_cast<unsigned long long>(tight_steps),
+                steps_exponent);
+    EXPECT_NEAR(error_exponent, exponent, 0.1) << method_name(method);
+    EXPECT_NEAR(steps_exponent, 1.0 / (p + 1.0), 0.05) << method_name(method);
   }
 }
 

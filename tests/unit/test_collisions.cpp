@@ -37,8 +37,7 @@ double drop_onto(const Obstacle& obstacle, Method method = Method::rk4, bool lin
   sim.add_obstacle(obstacle);
   Stepping stepping;
   stepping.method = method;
-  stepping.auto_dt = true;
-  if (is_implicit(method)) stepping.dt = 1.0 / 120.0;  // two steps per frame: no stability limit
+  if (is_implicit(method)) stepping.substeps = 2;  // two steps per frame: no stability limit
   if (linearised) use_linearised_step(stepping);
   sim.set_stepping(stepping);
   double worst = 0.0;
@@ -196,7 +195,7 @@ TEST(Collisions, ImplicitMethodsAtOneStepPerFrameLandOnAThinBoxNotThroughIt) {
     sim.add_obstacle(slab);
     Stepping stepping;
     stepping.method = method;
-    stepping.dt = 1.0 / 60.0;
+    stepping.substeps = 1;
     sim.set_stepping(stepping);
     double worst = 0.0, most_strain = 0.0;
     for (int frame = 0; frame < 60; ++frame) {

@@ -21,8 +21,9 @@ class ThreeBands final : public Executor {
 };
 
 // A busy scene: aerodynamic wind, a grab dragged around, a sphere and the ground with friction,
-// a parameter change in mid-run, two cloths; steps of at most dt.
-std::uint64_t run_busy_scene(Method method, Executor* executor, double dt) {
+// a parameter change in mid-run, two cloths; steps of at most dt, or `substeps` a frame; the
+// adaptive methods' error per step `tolerance`.
+std::uint64_t run_busy_scene(Method method, Executor* executor, double dt, int substeps = 0, double tolerance = 1e-5) {
   Simulation sim;
   sim.set_sleep(SleepSettings{false});
   // The sheet starts through the flag: contact between the two would hold them interlocked.
@@ -51,7 +52,8 @@ std::uint64_t run_busy_scene(Method method, Executor* executor, double dt) {
   Stepping stepping;
   stepping.method = method;
   stepping.dt = dt;
-  stepping.tolerance = 1e-5;
+  stepping.substeps = substeps;
+  stepping.tolerance = tolerance;
   sim.set_stepping(stepping);
   sim.set_executor(executor, 0);
   for (int frame = 0; frame < 30; ++frame) {
@@ -99,17 +101,32 @@ TEST(Determinism, GoldenHashIsIndependentOfThreadsAndBands) { expect_golden_ever
 // The implicit methods on the same scene at four steps per frame (where the explicit ones need
 // about 70).
 const test::Golden kImplicitGolden[] = {
-    {Method::backward_euler, 0x4e2aeff11e385a32ull},
-    {Method::bdf2, 0x94b53ad74c7aea90ull},
+    {Method::backward_euler, 0x0b9be5b6bed0d316ull},
+    {Method::bdf2, 0x83fb1f526775e866ull},
     {Method::implicit_midpoint, 0xf541a689ca7eac35ull},
 };
 
 std::uint64_t run_implicit_scene(Method method, Executor* executor) {
-  return run_busy_scene(method, executor, 1.0 / 240.0);
+  return run_busy_scene(method, executor, 1.0 / 240.0, 4);
 }
 
 TEST(Determinism, ImplicitGoldenHashIsIndependentOfThreadsAndBands) {
   expect_golden_everywhere(run_implicit_scene, kImplicitGolden);
+}
+
+// And with their error control (auto_dt, steps of at most a frame, the tolerance 1e-4).
+const test::Golden kControlledGolden[] = {
+    {Method::backward_euler, 0x384494bbde70bfe8ull},
+    {Method::bdf2, 0x7c2599624685987dull},
+    {Method::implicit_midpoint, 0x24bba72df46b9680ull},
+};
+
+std::uint64_t run_controlled_scene(Method method, Executor* executor) {
+  return run_busy_scene(method, executor, 1.0 / 60.0, 0, 1e-4);
+}
+
+TEST(Determinism, ErrorControlledGoldenHashIsIndependentOfThreadsAndBands) {
+  expect_golden_everywhere(run_controlled_scene, kControlledGolden);
 }
 
 // Drops the cloth onto a sphere of radius 0.2 m at the origin for 30 frames with the method on

@@ -71,6 +71,9 @@ TEST(Health, TheSpeedCheckSeesEveryParticleWhateverTheObstacles) {
     sim.set_executor(&pool, 0);
     Stepping stepping;
     stepping.method = method;
+    // Steps of dt for the implicit methods: their error control would first halve the step the
+    // fast particle makes inaccurate, down to 1/16 of it, each part a step before the check.
+    stepping.auto_dt = !is_implicit(method);
     sim.set_stepping(stepping);
     HealthLimits limits;
     limits.max_speed = kLimit;

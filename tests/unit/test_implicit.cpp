@@ -318,7 +318,7 @@ TEST(Implicit, PinsAndGrabsMoveAsPrescribed) {
     const ClothId id = sim.add_cloth(scenes::hanging_cloth(12));
     Stepping stepping;
     stepping.method = method;
-    stepping.dt = 1.0 / 120.0;
+    stepping.substeps = 2;
     sim.set_stepping(stepping);
     const int corner = sim.pins(id).front().particle;
     const Vec3 start = sim.positions(id).row(corner).transpose();
@@ -485,6 +485,90 @@ TEST(Implicit, TheLinearisedStepSolvesOnceAStepAndStaysBounded) {
   EXPECT_EQ(c.newton_iterations, 60u);
   EXPECT_EQ(c.linear_solves, 60u);
   EXPECT_LT(most_strain, 0.01);
+}
+
+// The error control (auto_dt) on the 16 x 16 swinging cloth over 0.2 s, steps of at most a
+// frame (0.01 s), against RK4 at 2.5e-5 s: a hundredfold tighter tolerance costs steps as the
+// controller's law says, tol^(-1 / (p + 1)) (backward Euler 10 times as many, BDF2 and the
+// midpoint rule 4.6 times), and cuts the error at least fourfold (measured: 5.5, 10 and 18
+// times); every step it rejects is counted, and they stay few.
+TEST(Implicit, TheErrorControlFollowsItsToleranceOnASwingingCloth) {
+  const auto run = [](Method method, double dt, bool controlled, double tolerance, WorkCounters& counters) {
+    Simulation sim;
+    const ClothId id = test::add_swinging_cloth(sim, 16, method, dt);
+    Stepping stepping = sim.stepping();
+    stepping.auto_dt = controlled;
+    stepping.tolerance = tolerance;
+    stepping.newton_tolerance = 1e-10;  // far below the errors measured
+    sim.set_stepping(stepping);
+    test::run_frames(sim, 20, 0.01);
+    EXPECT_FALSE(sim.health(id).diverged) << method_name(method) << ": " << sim.health(id).reason;
+    counters = sim.counters();
+    return Field3(sim.positions(id));
+  };
+  WorkCounters c;
+  const Field3 reference = run(Method::rk4, 2.5e-5, false, 0.0, c);
+  const double loose = 1e-5, tight = 1e-7;
+  for (Method method : kImplicit) {
+    WorkCounters lc, tc;
+    const double loose_error = (run(method, 0.01, true, loose, lc) - reference).abs().maxCoeff();
+    const double tight_error = (run(method, 0.01, true, tight, tc) - reference).abs().maxCoeff();
+    const double p = method_order(method);
+    const double steps_exponent =
+        std::log(static_cast<double>(tc.steps) / static_cast<double>(lc.steps)) / std::log(loose / tight);
+    std::printf("%s: %llu -> %llu steps (exponent %.3f), error %.3g -> %.3g m, %llu and %llu rejected\n",
+                std::string(method_name(method)).c_str(), static_cast<unsigned long long>(lc.steps),
+                static_cast<unsigned long long>(tc.steps), steps_exponent, loose_error, tight_error,
+                static_cast<unsigned long long>(lc.rejected_steps), static_cast<unsigned long long>(tc.rejected_steps));
+    EXPECT_NEAR(steps_exponent, 1.0 / (p + 1.0), 0.1) << method_name(method);
+    EXPECT_LT(4.0 * tight_error, loose_error) << method_name(method);
+    for (const WorkCounters* k : {&lc, &tc}) {
+      EXPECT_GT(k->rejected_steps, 0u) << method_name(method);
+      EXPECT_LT(10 * k->rejected_steps, k->steps) << method_name(method);
+    }
+  }
+}
+
+// A fixed number of steps per frame (substeps) or auto_dt off takes no error control: exactly
+// those steps, none rejected, whatever the tolerance.
+TEST(Implicit, FixedStepsAreNeverErrorControlled) {
+  for (const bool fixed_count : {true, false}) {
+    Simulation sim;
+    const ClothId id = test::add_swinging_cloth(sim, 12, Method::bdf2, 0.01);
+    Stepping stepping = sim.stepping();
+    stepping.tolerance = 1e-12;
+    if (fixed_count) {
+      stepping.auto_dt = true;
+      stepping.substeps = 1;
+    }
+    sim.set_stepping(stepping);
+    test::run_frames(sim, 10, 0.01);
+    ASSERT_FALSE(sim.health(id).diverged);
+    EXPECT_EQ(sim.counters().steps, 10u);
+    EXPECT_EQ(sim.counters().rejected_steps, 0u);
+  }
+}
+
+// In small steps the first guess (here the start's rest) already has a defect below the Newton
+// tolerance, beta^2 |g| = 4e-10 m at h = 1/24000 s: still every step takes an update, and a
+// free cloth falls as g t^2 / 2 (backward Euler lags by g h t / 2, 0.2 % here).
+TEST(Implicit, AClothAtRestStartsToFallInTinySteps) {
+  for (Method method : kImplicit) {
+    Simulation sim;
+    ClothSpec spec = scenes::swinging_cloth(8);
+    spec.pins = PinPreset::none;
+    const ClothId id = sim.add_cloth(spec);
+    sim.set_sleep(SleepSettings{false});
+    Stepping stepping;
+    stepping.method = method;
+    stepping.substeps = 400;
+    sim.set_stepping(stepping);
+    const double start = sim.positions(id).col(1).mean();
+    test::run_frames(sim, 3, 1.0 / 60.0);
+    const double t = sim.time(), fallen = start - sim.positions(id).col(1).mean();
+    EXPECT_NEAR(fallen / (0.5 * spec.forces.gravity.norm() * t * t), 1.0, 0.005) << method_name(method);
+    EXPECT_EQ(sim.counters().newton_iterations, 1200u) << method_name(method);  // one update a step
+  }
 }
 
 }  // namespace

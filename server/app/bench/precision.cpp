@@ -1,8 +1,9 @@
 // The precision suite: run time against error (a work-precision diagram).
 //
 // Each reference scene is integrated over a horizon on which its motion is smooth, by every
-// method at a sweep of fixed steps h (and of tolerances for dopri5); the implicit methods from
-// one step per frame (the quick run sweeps them on the swing and the stiff scene only). The reference solution is
+// method at a sweep of fixed steps h (and of tolerances for dopri5, and for BDF2 under its error
+// control as bdf2_auto); the implicit methods from one step per frame (the quick run sweeps them
+// on the swing and the stiff scene only). The reference solution is
 // RK4 at a much smaller step h_ref; Richardson extrapolation bounds its own error by
 // |x(h_ref) - x(2 h_ref)| / (2^p - 1) (p = 4 where the motion is smooth, p = 1 with contact), and
 // only errors at least 100 times that bound are plotted or fitted. The observed order of a
@@ -135,24 +136,28 @@ double log_slope(const std::vector<double>& x, const std::vector<double>& y) {
 // A series of the diagram: a method and how its steps are solved. Every method has one with
 // its defaults; `linearized` is the step production cloth solvers take (Baraff and Witkin 1998,
 // Blender): backward Euler's first Newton iteration taken as it is, its linear system solved by
-// conjugate gradients stopped at a relative residual of 1e-2.
+// conjugate gradients stopped at a relative residual of 1e-2. A series sweeps either fixed
+// steps or, under an error control (dopri5's, or an implicit method's with auto_dt, steps of at
+// most a frame), tolerances.
 struct Variant {
   std::string name;
   Method method;
-  std::vector<int> steps_per_frame;  // the fixed-step sweep (dopri5 sweeps tolerances instead)
+  std::vector<int> steps_per_frame;  // the fixed-step sweep
   bool linearized = false;
+  std::vector<double> tolerances = {};  // the error-controlled sweep (m), if not empty
+  bool adaptive() const { return !tolerances.empty(); }
 };
 
 Stepping variant_stepping(const Variant& variant, double setting, double frame) {
   Stepping s = fixed_step(variant.method, setting);
-  if (variant.method == Method::dopri5) s.dt = frame, s.tolerance = setting;  // the step is the error control's
+  if (variant.adaptive()) s.auto_dt = true, s.dt = frame, s.tolerance = setting;  // the step is the error control's
   if (variant.linearized) use_linearised_step(s);
   return s;
 }
 
 struct Point {
   std::size_t variant;  // index into the variants
-  double setting;  // h (s) for fixed steps, tolerance (m) for dopri5
+  double setting;       // h (s) for fixed steps, tolerance (m) for an error-controlled series
   Run run;
   double max_error = 0, rms_error = 0, energy_error = 0;
   bool resolved = false;  // error >= 100 x the reference's own error bound
@@ -173,7 +178,7 @@ void energy_study(const BenchOptions& o, const std::vector<Variant>& variants, S
   nlohmann::json figures = nlohmann::json::object();
   double midpoint = NAN;  // the midpoint rule's change, NaN if it diverged
   for (const Variant& variant : variants) {
-    if (!is_implicit(variant.method)) continue;
+    if (!is_implicit(variant.method) || variant.adaptive()) continue;
     progress(o, "precision %s: %s, 10 s at one step per frame", scene.c_str(), variant.name.c_str());
     Simulation sim;
     sim.set_sleep(SleepSettings{false});
@@ -225,22 +230,26 @@ SuiteResult precision_suite(const BenchOptions& o) {
     return n;
   };
   const std::vector<int> implicit_sweep = doubling(1, o.quick ? 8 : 128);  // from one step per frame
+  const std::vector<double> dopri_tolerances =
+      o.quick ? std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
+              : std::vector<double>{1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
+  // BDF2's steps shrink only as tol^(1/3): a millionth of its loosest tolerance is enough.
+  const std::vector<double> bdf2_tolerances = o.quick ? std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6}
+                                                      : std::vector<double>{1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8};
   const std::vector<Variant> variants{{"explicit_euler", Method::explicit_euler, doubling(64, 1024 * top)},
                                       {"symplectic_euler", Method::symplectic_euler, doubling(32, 512 * top)},
                                       {"velocity_verlet", Method::velocity_verlet, doubling(32, 512 * top)},
                                       {"rk4", Method::rk4, doubling(16, 128 * top)},
-                                      {"dopri5", Method::dopri5, {}},
+                                      {"dopri5", Method::dopri5, {}, false, dopri_tolerances},
                                       {"backward_euler", Method::backward_euler, implicit_sweep},
                                       {"bdf2", Method::bdf2, implicit_sweep},
+                                      {"bdf2_auto", Method::bdf2, {}, false, bdf2_tolerances},
                                       {"implicit_midpoint", Method::implicit_midpoint, implicit_sweep},
                                       {"linearized_euler_cg", Method::backward_euler, implicit_sweep, true}};
   Table targets{"precision_targets",
                 "precision: cheapest run reaching each target max error (wall s per series; - : not reached)",
                 {{"scene"}, {"target_m", 2}, {"cheapest"}, {"setting", 3}}};
   for (const Variant& variant : variants) targets.columns.push_back({variant.name + "_s", 3});
-  const std::vector<double> tolerances =
-      o.quick ? std::vector<double>{1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}
-              : std::vector<double>{1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
   const int reference_steps = o.quick ? 2048 : 8192;  // per frame
   const std::vector<double> target_errors{1e-2, 5e-3, 1e-3, 1e-4, 1e-6, 1e-8};
 
@@ -258,8 +267,8 @@ SuiteResult precision_suite(const BenchOptions& o) {
     for (std::size_t v = 0; v < variants.size(); ++v) {
       const Variant& variant = variants[v];
       if (is_implicit(variant.method) && o.quick && !scene.implicit_in_quick) continue;
-      if (variant.method == Method::dopri5) {
-        for (double tol : tolerances) points.push_back({v, tol, {}});
+      if (variant.adaptive()) {
+        for (double tol : variant.tolerances) points.push_back({v, tol, {}});
       } else {
         for (int n : variant.steps_per_frame) points.push_back({v, frame / n, {}});
       }
@@ -268,7 +277,7 @@ SuiteResult precision_suite(const BenchOptions& o) {
       Point& pt = points[k];
       const Variant& variant = variants[pt.variant];
       progress(o, "precision %s: %s %s %.3g (%zu/%zu)", scene.name.c_str(), variant.name.c_str(),
-               variant.method == Method::dopri5 ? "tolerance" : "dt", pt.setting, k + 1, points.size());
+               variant.adaptive() ? "tolerance" : "dt", pt.setting, k + 1, points.size());
       pt.run = integrate(scene, variant_stepping(variant, pt.setting, frame));
       std::tie(pt.max_error, pt.rms_error) = distance_stats(pt.run.x, reference.x);
       pt.energy_error = std::abs(pt.run.energy.total() - reference.energy.total());
@@ -286,8 +295,8 @@ SuiteResult precision_suite(const BenchOptions& o) {
       std::vector<double> hs, errors;  // resolved fixed steps, coarse to fine
       for (const Point& pt : points) {
         if (pt.variant != v) continue;
-        const bool dopri = method == Method::dopri5;
-        runs.add({scene.name, variant.name, dopri ? NAN : pt.setting, dopri ? pt.setting : NAN,
+        const bool adaptive = variant.adaptive();
+        runs.add({scene.name, variant.name, adaptive ? NAN : pt.setting, adaptive ? pt.setting : NAN,
                   static_cast<long>(pt.run.steps), static_cast<long>(pt.run.evaluations), pt.run.wall, pt.max_error,
                   pt.rms_error, pt.energy_error, pt.run.max_strain,
                   std::string(pt.run.diverged ? "diverged"
@@ -297,10 +306,10 @@ SuiteResult precision_suite(const BenchOptions& o) {
         series.x.push_back(pt.run.wall);
         series.y.push_back(pt.max_error);
         smallest_plotted = std::min(smallest_plotted, pt.max_error);
-        if (!dopri) hs.push_back(pt.setting), errors.push_back(pt.max_error);
+        if (!adaptive) hs.push_back(pt.setting), errors.push_back(pt.max_error);
       }
       plot.series.push_back(std::move(series));
-      if (method == Method::dopri5 || hs.size() < 3) continue;
+      if (variant.adaptive() || hs.size() < 3) continue;
       const std::size_t from = hs.size() > 4 ? hs.size() - 4 : 0;
       const std::vector<double> h_tail(hs.begin() + static_cast<long>(from), hs.end());
       const std::vector<double> e_tail(errors.begin() + static_cast<long>(from), errors.end());

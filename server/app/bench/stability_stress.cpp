@@ -1,11 +1,11 @@
 // The stability suite's random stress run: many random scenes (sizes, per-spring materials and
 // masses, fabrics that buckle or not, pins, wind, obstacles, moving obstacles, grabs, and large
 // parameter jumps in mid-run) in auto-substep mode, with every method but explicit Euler
-// (unstable for undamped springs: no step makes it safe), the implicit ones at one step per
-// frame. The core must detect no divergence (the auto step keeps every method stable; the
-// midpoint rule's scenes are tallied apart, and each divergence must be recovered), and an
-// independent check after every frame (non-finite values, speed, strain) must find none the
-// core missed.
+// (unstable for undamped springs: no step makes it safe), the implicit ones error-controlled
+// with steps of at most a frame (like dopri5, at a random tolerance). The core must detect no
+// divergence (the auto step keeps every method stable; the midpoint rule's scenes are tallied
+// apart, and each divergence must be recovered), and an independent check after every frame
+// (non-finite values, speed, strain) must find none the core missed.
 
 #include "stability_stress.hpp"
 
@@ -152,7 +152,7 @@ void build_stress_scene(std::mt19937_64& rng, Simulation& sim) {
                             Method::dopri5,           Method::backward_euler,  Method::bdf2,
                             Method::implicit_midpoint};
   stepping.method = methods[pick(7)];
-  if (is_implicit(stepping.method)) stepping.dt = kFrame;  // their auto step is dt: one a frame
+  if (is_implicit(stepping.method)) stepping.dt = kFrame;  // their auto step: error-controlled, at most a frame
   stepping.tolerance = log_uniform(rng, 1e-8, 1e-3);
   sim.set_stepping(stepping);
   sim.set_sleep(SleepSettings{pick(2) == 0});
@@ -286,8 +286,8 @@ void stability_stress(const BenchOptions& o, SuiteResult& result) {
   }
   Table stress{"stability_stress",
                "stability: random scenes, 20 frames each (auto: auto-substep mode, one large change in mid-run, "
-               "the implicit methods at one step per frame, the midpoint rule's scenes on a row of their own; "
-               "control: RK4 at 10x the stable-step estimate)",
+               "the implicit methods error-controlled, steps of at most a frame, the midpoint rule's scenes on a row "
+               "of their own; control: RK4 at 10x the stable-step estimate)",
                {{"mode"},
                 {"scenes"},
                 {"frames"},

@@ -129,6 +129,8 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
     frames[k].capped = stepping.substeps == 0 && h > step_cap(group[k]->data) * (1.0 + 1e-12);
     frames[k].last_dt = h;
   }
+  // An implicit method's error control: the smallest step any of a member's steps proposed.
+  std::vector<double> proposed(group.size(), std::numeric_limits<double>::infinity());
   ContactInterval interval = contact_interval(group);
   for (int s = 0; s < n && std::find(alive.begin(), alive.end(), 1) != alive.end(); ++s) {
     open_contact_interval(group, alive, interval, s * h);
@@ -137,7 +139,7 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
       ClothEntry& e = *group[k];
       steer_pins(e, h);
       if (is_implicit(stepping.method)) {
-        if (!step_implicit(e, h, s * h)) {
+        if (!step_implicit(e, h, s * h, proposed[k])) {
           alive[k] = 0;
           continue;
         }
@@ -149,6 +151,9 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
     }
     finish_group_step(group, alive, h, (s + 1) * h, s + 1 == n, interval);
   }
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    if (std::isfinite(proposed[k])) group[k]->data.next_h = proposed[k];
+  }
 }
 
 // An implicit method's step of h, starting t_start into the frame; false (the cloth diverged,
@@ -157,10 +162,17 @@ void Simulation::World::step_fixed_group(const std::vector<ClothEntry*>& group, 
 // contacts pushed are held on their contact planes, and a particle the solution puts inside an
 // obstacle is held on the plane of the face it came in by (a nanometre inside it, so that the
 // contact pass after the step finds it touching) and the step solved again, up to
-// kMostContactRounds times; what is still inside after that is left to the contact pass.
-bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start) {
-  const detail::NewtonSettings newton{stepping.newton_tolerance, stepping.newton_iterations,
-                                      stepping.newton_must_converge, stepping.linear_solver, stepping.cg_tolerance};
+// kMostContactRounds times; what is still inside after that is left to the contact pass. With
+// auto_dt (and no fixed substeps) the step's error is controlled (implicit.hpp): h_next becomes
+// at most the next step its accepted round proposes.
+bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start, double& h_next) {
+  detail::NewtonSettings newton;
+  newton.tolerance = stepping.newton_tolerance;
+  newton.iterations = stepping.newton_iterations;
+  newton.must_converge = stepping.newton_must_converge;
+  newton.solver = stepping.linear_solver;
+  newton.cg_tolerance = stepping.cg_tolerance;
+  newton.step_tolerance = stepping.auto_dt && stepping.substeps == 0 ? stepping.tolerance : 0.0;
   ClothData& d = e.data;
   planes.clear();
   for (const auto& [p, normal] : e.held) {
@@ -174,7 +186,10 @@ bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start) {
   }
   const detail::StepHistory before = d.history;
   for (int round = 0;; ++round) {
-    switch (detail::step_implicit(stepping.method, context(e), e.ws, d.x, d.v, h, newton, planes, d.history)) {
+    double proposed = std::numeric_limits<double>::infinity();
+    const detail::ImplicitOutcome outcome =
+        detail::step_implicit(stepping.method, context(e), e.ws, d.x, d.v, h, newton, planes, d.history, proposed);
+    switch (outcome) {
       case detail::ImplicitOutcome::converged:
         break;
       case detail::ImplicitOutcome::not_converged:
@@ -184,7 +199,10 @@ bool Simulation::World::step_implicit(ClothEntry& e, double h, double t_start) {
       case detail::ImplicitOutcome::non_finite:
         return diverge(d, t_start, "non-finite state");
     }
-    if (round == kMostContactRounds || !hold_entered(e)) return true;
+    if (round == kMostContactRounds || !hold_entered(e)) {
+      h_next = std::min(h_next, proposed);
+      return true;
+    }
     d.x = e.ws.x_out;  // the state before the step, to take it again
     d.v = e.ws.v_out;
     d.history = before;
@@ -225,7 +243,7 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
   for (std::size_t k = 0; k < n; ++k) {
     const ClothData& d = group[k]->data;
     cap[k] = step_cap(d);
-    h[k] = d.dopri_h > 0.0 ? std::min(d.dopri_h, cap[k]) : cap[k];
+    h[k] = d.next_h > 0.0 ? std::min(d.next_h, cap[k]) : cap[k];
   }
   const auto any_alive = [&] { return std::find(alive.begin(), alive.end(), 1) != alive.end(); };
   double t = 0.0;
@@ -292,7 +310,7 @@ void Simulation::World::step_dopri5_group(const std::vector<ClothEntry*>& group,
     }
     finish_group_step(group, alive, step, t, !(t < duration), interval);
   }
-  for (std::size_t k = 0; k < n; ++k) group[k]->data.dopri_h = h[k];
+  for (std::size_t k = 0; k < n; ++k) group[k]->data.next_h = h[k];
 }
 
 // Contact between cloth surfaces is resolved once per contact interval: a run of steps after

@@ -156,7 +156,7 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
   bool refresh = true;
   for (int it = 0;; ++it) {
     if (!std::isfinite(now.defect) || !std::isfinite(now.norm2)) return ImplicitOutcome::non_finite;
-    if (now.defect <= newton.tolerance) return converged_after(ctx, it);
+    if (it > 0 && now.defect <= newton.tolerance) return converged_after(ctx, it);
     if (it == newton.iterations) {
       if (!newton.must_converge) return converged_after(ctx, it);
       ctx.counters.newton_iterations += static_cast<std::uint64_t>(it);
@@ -220,10 +220,53 @@ bool release_pulled(ImplicitBuffers& b, double beta, double tolerance) {
   return true;
 }
 
-// One step of h starting t0 into the step the pins' positions are at; (x, v) and the history
-// change only if it converges.
+// The error control's estimate (implicit.hpp) of a solved step of h from (x, v) to (x', v') in
+// ws.x_out / ws.v_out: the error, and the order q of its estimate.
+struct LocalError {
+  double error;
+  int order;
+};
+
+LocalError local_error(const StepContext& ctx, const Workspace& ws, const Stage& stage, const Field3& x,
+                       const Field3& v, double h, const StepHistory& history, double tol) {
+  const ImplicitBuffers& b = ws.implicit;
+  const Field3& x_new = ws.x_out;
+  const Field3& v_new = ws.v_out;
+  const bool first_order = stage.formula == Method::backward_euler || history.h <= 0.0;
+  // e = c_v (v' - v) + c_prev (v - v_prev): backward Euler's (h / 2) (v' - v), or C v'' with
+  // v'' = 2 ((v' - v) / h - (v - v_prev) / h_prev) / (h + h_prev).
+  double c_v = 0.5 * h, c_prev = 0.0;
+  if (!first_order) {
+    const double h_prev = history.h;
+    const double constant = stage.formula == Method::bdf2 ? stage.beta * h * (h + h_prev) / 6.0 : h * h * h / 12.0;
+    const double twice_over_span = 2.0 / (h + h_prev);
+    c_v = constant * twice_over_span / h;
+    c_prev = -constant * twice_over_span / h_prev;
+  }
+  double sum = 0.0;
+  int components = 0;
+  for (int p = 0; p < ctx.model.particle_count(); ++p) {
+    if (b.fixed[p] || b.hold_of[p] >= 0) continue;
+    for (int c = 0; c < 3; ++c) {
+      double e = c_v * (v_new(p, c) - v(p, c));
+      if (!first_order) e += c_prev * (v(p, c) - history.v(p, c));
+      const double scale = tol * (1.0 + std::max(std::abs(x(p, c)), std::abs(x_new(p, c))));
+      sum += (e / scale) * (e / scale);
+      ++components;
+    }
+  }
+  return {std::sqrt(sum / std::max(1, components)), first_order ? 1 : 2};
+}
+
+// One step of h starting t0 into the step the pins' positions are at, `depth` halvings deep;
+// (x, v) and the history change only if it converges and, with the error control, its error is
+// within the tolerance or it can be halved no more (then too_coarse, or lowers h_next).
+enum class Attempt { solved, too_coarse };
+
 ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
-                         double t0, const NewtonSettings& newton, StepHistory& history) {
+                         double t0, int depth, const NewtonSettings& newton, StepHistory& history, Attempt& attempt,
+                         double& h_next) {
+  attempt = Attempt::solved;
   ImplicitBuffers& b = ws.implicit;
   const Stage stage = set_up(method, h, history, x, v, b);
   // A held particle ends the step on its plane, n . x' = d: with x' = x_hat + beta w (backward
@@ -247,6 +290,17 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
     ws.x_out = b.x_hat + stage.beta * b.w;
     ws.v_out = b.w;
   }
+  if (newton.step_tolerance > 0.0) {
+    const LocalError e = local_error(ctx, ws, stage, x, v, h, history, newton.step_tolerance);
+    if (!std::isfinite(e.error)) return ImplicitOutcome::non_finite;
+    if (e.error > 1.0 && depth < kMostRetryHalvings) {
+      ++ctx.counters.rejected_steps;
+      attempt = Attempt::too_coarse;
+      return ImplicitOutcome::converged;
+    }
+    const double factor = e.error > 0.0 ? 0.9 * std::pow(e.error, -1.0 / (e.order + 1)) : 5.0;
+    h_next = std::min(h_next, h * std::clamp(factor, 0.2, 5.0));
+  }
   history.x = x;
   history.v = v;
   history.h = h;
@@ -256,18 +310,25 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
   return ImplicitOutcome::converged;
 }
 
-// The step, and if it does not converge its two halves, recursively (implicit.hpp).
+// The step, and if it does not converge or its error is too large its two halves, recursively
+// (implicit.hpp).
 ImplicitOutcome step_in_parts(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
-                              double t0, int depth, const NewtonSettings& newton, StepHistory& history) {
-  const ImplicitOutcome outcome = one_step(method, ctx, ws, x, v, h, t0, newton, history);
-  if (outcome != ImplicitOutcome::not_converged) return outcome;
-  ++ctx.counters.newton_failures;
-  if (depth == kMostRetryHalvings) return outcome;
+                              double t0, int depth, const NewtonSettings& newton, StepHistory& history,
+                              double& h_next) {
+  Attempt attempt = Attempt::solved;
+  const ImplicitOutcome outcome = one_step(method, ctx, ws, x, v, h, t0, depth, newton, history, attempt, h_next);
+  if (outcome == ImplicitOutcome::not_converged) ++ctx.counters.newton_failures;
+  const bool halve = outcome == ImplicitOutcome::converged
+                         ? attempt == Attempt::too_coarse
+                         : outcome == ImplicitOutcome::not_converged && depth < kMostRetryHalvings;
+  if (!halve) return outcome;
   for (int half = 0; half < 2; ++half) {
     const ImplicitOutcome part =
-        step_in_parts(method, ctx, ws, x, v, 0.5 * h, t0 + half * 0.5 * h, depth + 1, newton, history);
+        step_in_parts(method, ctx, ws, x, v, 0.5 * h, t0 + half * 0.5 * h, depth + 1, newton, history, h_next);
     if (part != ImplicitOutcome::converged) return part;
   }
+  // The error control proposes no step longer than a half of one whose iteration failed.
+  if (outcome == ImplicitOutcome::not_converged && newton.step_tolerance > 0.0) h_next = std::min(h_next, 0.5 * h);
   return ImplicitOutcome::converged;
 }
 
@@ -275,7 +336,7 @@ ImplicitOutcome step_in_parts(Method method, const StepContext& ctx, Workspace& 
 
 ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
                               const NewtonSettings& newton, const std::vector<ContactPlane>& contacts,
-                              StepHistory& history) {
+                              StepHistory& history, double& h_next) {
   ImplicitBuffers& b = ws.implicit;
   const int n = ctx.model.particle_count();
   b.fixed.assign(n, 0);
@@ -293,7 +354,7 @@ ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& 
   b.start_x = x;
   b.start_v = v;
   const StepHistory before = history;
-  const ImplicitOutcome outcome = step_in_parts(method, ctx, ws, x, v, h, 0.0, 0, newton, history);
+  const ImplicitOutcome outcome = step_in_parts(method, ctx, ws, x, v, h, 0.0, 0, newton, history, h_next);
   if (outcome != ImplicitOutcome::converged) {
     x = b.start_x;
     v = b.start_v;

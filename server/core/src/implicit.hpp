@@ -31,10 +31,13 @@
 //
 // Newton's method solves the equation for the residual r(w) = w - w_hat - beta a(x_hat + beta w, w)
 // (m/s): multiplied by the masses M, its Jacobian is A = M - beta dF/dv - beta^2 dF/dx
-// (jacobian.hpp), and each iteration solves A delta = -M r (lattice_system.hpp). It stops when
-// every free particle's position defect beta |r_p| (m, largest component) is at most the
-// tolerance (the stage equation then holds to within the tolerance, as a position), or when an
-// update moves no free particle by more than it, beta |delta_p| <= tol (the update is taken).
+// (jacobian.hpp), and each iteration solves A delta = -M r (lattice_system.hpp). After at least
+// one update it stops when every free particle's position defect beta |r_p| (m, largest
+// component) is at most the tolerance (the stage equation then holds to within the tolerance, as
+// a position), or when an update moves no free particle by more than it, beta |delta_p| <= tol
+// (the update is taken). The first guess is never taken as it is: its defect is about
+// beta^2 |a|, below 1e-6 m for any step under 0.3 ms, and a cloth at rest in such steps would
+// never start to fall (its velocity error, up to tol / beta a step, adds up over the steps).
 // The second is needed on stiff cloth at large steps: there beta |r_p| cannot fall below its
 // round-off, about (beta^2 k / m) eps |x| (1e-9 m at k = 1e6 N/m, m = 1e-4 kg, h = 1/60 s),
 // while the update, the distance to the linearised equation's solution, reaches 1e-16 m. The
@@ -88,6 +91,7 @@ struct NewtonSettings {
   bool must_converge = true;  // false: the iterate after `iterations` is taken (Stepping)
   LinearSolver solver = LinearSolver::cholesky;
   double cg_tolerance = 1e-3;  // relative residual of a cg solve
+  double step_tolerance = 0.0;  // > 0: the local error allowed per step (the error control below)
 };
 
 // An obstacle's contact plane a particle is held on over a step: n . x' = offset at its end.
@@ -106,13 +110,33 @@ enum class ImplicitOutcome {
 // How many times a step is halved before it is declared not converged: 2^4 = 16 parts.
 constexpr int kMostRetryHalvings = 4;
 
+// The error control (NewtonSettings::step_tolerance > 0; Stepping::auto_dt). Each solved step's
+// local position error is estimated from the velocities' divided differences, with no force
+// evaluation of its own (h_prev and v_prev the last step's size and start velocity):
+//   backward Euler     e = h^2 / 2 x''                  ~ (h / 2) (v' - v)
+//   BDF2               e = g h^2 (h + h_prev) / 6 x'''  (equal steps: 2/9 h^3 x''')
+//   implicit midpoint  e = h^3 / 12 x'''
+// with x''' = v'' ~ 2 ((v' - v) / h - (v - v_prev) / h_prev) / (h + h_prev): the leading term
+// of each method's local error (BDF2: of the derivative of the quadratic through its three
+// points; the midpoint rule: its constant on a linear system). A step without a last step to
+// difference (BDF2 then steps as backward Euler) is judged as backward Euler's. The error is
+// the RMS over the free particles' components of e / (tol (1 + max(|x|, |x'|))), the norm of
+// dopri5's restricted to the positions; particles held on an obstacle's plane during the step are
+// left out (their velocity's jump at the contact is no error of the integration). A step with
+// error > 1 is counted (WorkCounters::rejected_steps) and taken again as two halves, down to
+// 1/16 of h, where it is accepted whatever its error. Each accepted step proposes the next step
+// size h 0.9 error^(-1 / (q + 1)), within [0.2 h, 5 h], q the estimate's order (1 for backward
+// Euler's, 2 otherwise), and a step whose Newton iteration failed (taken in halves) at most half
+// of itself.
+
 // Advances (x, v) by h with an implicit method. A step whose iteration does not converge is
 // counted (WorkCounters::newton_failures) and taken again as two halves, each of which may be
 // halved again, down to 1/16 of h; if even that fails, (x, v) and the history are left as they
 // were before the step. Otherwise the state before the whole step is left in ws.x_out / ws.v_out,
-// as after an explicit step.
+// as after an explicit step, and, with the error control, h_next is the smallest next step any
+// of its accepted parts proposed (untouched without it).
 ImplicitOutcome step_implicit(Method method, const StepContext& ctx, Workspace& ws, Field3& x, Field3& v, double h,
                               const NewtonSettings& newton, const std::vector<ContactPlane>& contacts,
-                              StepHistory& history);
+                              StepHistory& history, double& h_next);
 
 }  // namespace drape::detail

@@ -62,7 +62,10 @@ void Simulation::World::rebuild(ClothEntry& e) {
     d.stability_alignment = alignment(d, detail::max_spring_load(d.model, d.x, e.spans));
   }
   d.stability = estimate_stability(d.model, stepping.method, d.stability_strain, d.stability_alignment);
-  d.dopri_h = 0.0;
+  // dopri5 tries the step cap again (a rejection costs it one step); an implicit method keeps its
+  // error control's last proposal: a whole frame, where its Newton iteration is least sure to
+  // converge, would cost it one to four failed solves.
+  if (!is_implicit(stepping.method)) d.next_h = 0.0;
   d.history.h = 0.0;  // BDF2 starts again (with a backward Euler step)
   e.ws.invalidate();
   wake(e);
@@ -92,9 +95,12 @@ Alignment Simulation::World::alignment(const ClothData& d, const detail::SpringL
 }
 
 // The largest step the settings allow for this cloth, s.
+// The largest step of a cloth: dt, or with auto_dt the smaller of dt and safety * stable_dt for
+// a method with a stability limit, or for an implicit method the error control's proposal.
 double Simulation::World::step_cap(const ClothData& d) const {
-  if (stepping.auto_dt && d.stability.stable_dt > 0.0)
-    return std::min(stepping.dt, stepping.safety * d.stability.stable_dt);
+  if (!stepping.auto_dt) return stepping.dt;
+  if (is_implicit(stepping.method)) return d.next_h > 0.0 ? std::min(stepping.dt, d.next_h) : stepping.dt;
+  if (d.stability.stable_dt > 0.0) return std::min(stepping.dt, stepping.safety * d.stability.stable_dt);
   return stepping.dt;
 }
 

@@ -50,7 +50,8 @@ struct ClothData {
   Aabb sleep_box;              // bounds when it fell asleep
   Field3 good_x, good_v;       // state at the end of the last healthy frame
   std::vector<Pin> good_pins;  // and its pins
-  double dopri_h = 0.0;        // s, next dopri5 step to try (0: start from the step cap)
+  double next_h = 0.0;         // s, the next step the error control proposes (dopri5; an implicit method
+                               // with auto_dt), 0: start from the step cap
   detail::StepHistory history;  // BDF2: the state before the last step (h = 0: none)
 };
 
@@ -146,7 +147,7 @@ struct Simulation::World {
   // pass of contact between cloth surfaces; members found diverged leave `alive`.
   void finish_group_step(const std::vector<ClothEntry*>& group, std::vector<char>& alive, double h, double t_end,
                          bool frame_end, ContactInterval& interval);
-  bool step_implicit(ClothEntry& e, double h, double t_start);
+  bool step_implicit(ClothEntry& e, double h, double t_start, double& h_next);
   bool hold_entered(ClothEntry& e);
   // An implicit step is solved again with the particles it put inside an obstacle held on its
   // face at most this many times, on a plane this far inside the face (m).

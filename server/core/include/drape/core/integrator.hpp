@@ -43,14 +43,18 @@ const std::vector<LinearSolver>& all_linear_solvers();
 // unstable at every step (explicit Euler without damping) has stable_dt = 0 and gets h = dt.
 // With substeps > 0 every frame is exactly that many equal steps instead, whatever dt says.
 // dopri5 adapts its step to the tolerance instead, never above h. The implicit methods are
-// stable at every step: for them the auto step is h = dt.
+// stable at every step: with auto_dt their step is chosen by an error control instead
+// (implicit.hpp), n = ceil(T / min(dt, h_err)) with h_err the smallest step the last frame's
+// steps proposed for the tolerance (dt in a cloth's first frame), and a step whose estimated
+// error exceeds the tolerance taken again as two halves, down to 1/16 of it.
 struct Stepping {
   Method method = Method::rk4;
   double dt = 1.0 / 600.0;    // s, largest step, > 0
-  bool auto_dt = true;        // keep every step under safety * stable_dt
+  bool auto_dt = true;        // keep every step under safety * stable_dt (implicit: error control)
   int substeps = 0;           // if > 0: exactly this many steps per frame
   double safety = 0.8;        // in (0, 1]
-  double tolerance = 1e-6;    // dopri5: mixed absolute/relative error per step (m and m/s)
+  double tolerance = 1e-6;    // dopri5: mixed absolute/relative error per step (m and m/s);
+                              // implicit methods with auto_dt: the same of the positions (m)
   int max_substeps = 100000;  // cap on steps per frame: fixed-step methods then take larger
                               // steps (FrameReport::substeps_capped), dopri5 reports divergence
   // Implicit methods: Newton's iteration on the stage equation stops once every free particle's

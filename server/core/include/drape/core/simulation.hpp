@@ -127,7 +127,8 @@ struct WorkCounters {
   std::uint64_t collision_tests = 0;       // particle-against-obstacle tests
   std::uint64_t obstacles_culled = 0;      // obstacle-cloth pairs skipped by bounding boxes
   std::uint64_t sleeping_skips = 0;        // cloth-frames not stepped because asleep
-  std::uint64_t rejected_steps = 0;        // dopri5 steps rejected by the error control
+  std::uint64_t rejected_steps = 0;        // steps rejected by the error control (dopri5, and the
+                                           // implicit methods with auto_dt), taken again smaller
   std::uint64_t contact_passes = 0;        // passes of contact between cloth surfaces (one per contact interval)
   std::uint64_t contact_node_tests = 0;    // box tests between patch-tree nodes (cloth contact's broad phase)
   std::uint64_t contact_tests = 0;         // feature box tests of cloth contact's narrow phase
