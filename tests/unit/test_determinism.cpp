@@ -116,9 +116,9 @@ TEST(Determinism, ImplicitGoldenHashIsIndependentOfThreadsAndBands) {
 
 // And with their error control (auto_dt, steps of at most a frame, the tolerance 1e-4).
 const test::Golden kControlledGolden[] = {
-    {Method::backward_euler, 0x384494bbde70bfe8ull},
-    {Method::bdf2, 0x7c2599624685987dull},
-    {Method::implicit_midpoint, 0x24bba72df46b9680ull},
+    {Method::backward_euler, 0xc7955e054d4fcb31ull},
+    {Method::bdf2, 0xc63acaa229078f9dull},
+    {Method::implicit_midpoint, 0xad450af67dbce565ull},
 };
 
 std::uint64_t run_controlled_scene(Method method, Executor* executor) {

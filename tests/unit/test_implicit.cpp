@@ -507,7 +507,7 @@ TEST(Implicit, TheErrorControlFollowsItsToleranceOnASwingingCloth) {
     return Field3(sim.positions(id));
   };
   WorkCounters c;
-  const Field3 reference = run(Method::rk4, 2.5e-5, false, 0.0, c);
+  const Field3 reference = run(Method::rk4, 2.5e-5, false, 1e-6, c);
   const double loose = 1e-5, tight = 1e-7;
   for (Method method : kImplicit) {
     WorkCounters lc, tc;
@@ -551,7 +551,7 @@ TEST(Implicit, FixedStepsAreNeverErrorControlled) {
 
 // In small steps the first guess (here the start's rest) already has a defect below the Newton
 // tolerance, beta^2 |g| = 4e-10 m at h = 1/24000 s: still every step takes an update, and a
-// free cloth falls as g t^2 / 2 (backward Euler lags by g h t / 2, 0.2 % here).
+// free cloth falls as g t^2 / 2 (backward Euler by g t (t + h) / 2, 0.08 % farther here).
 TEST(Implicit, AClothAtRestStartsToFallInTinySteps) {
   for (Method method : kImplicit) {
     Simulation sim;

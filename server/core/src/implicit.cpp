@@ -276,6 +276,9 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
     const Vec3 x_hat = b.x_hat.row(hold.particle).transpose();
     hold.speed = (hold.offset - hold.normal.dot(x_hat)) / ahead;
   }
+  std::vector<ImplicitBuffers::Hold> holds_before;  // for the halves, should the error control reject it
+  std::vector<int> hold_of_before;
+  if (newton.step_tolerance > 0.0) holds_before = b.holds, hold_of_before = b.hold_of;
   for (int round = 0;; ++round) {
     const ImplicitOutcome outcome = solve_stage(ctx, ws, stage, t0, v, history, newton, round > 0);
     if (outcome != ImplicitOutcome::converged) return outcome;
@@ -295,11 +298,15 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
     if (!std::isfinite(e.error)) return ImplicitOutcome::non_finite;
     if (e.error > 1.0 && depth < kMostRetryHalvings) {
       ++ctx.counters.rejected_steps;
+      b.holds = holds_before;  // as they were for the halves (a release round may have let go)
+      b.hold_of = hold_of_before;
       attempt = Attempt::too_coarse;
       return ImplicitOutcome::converged;
     }
-    const double factor = e.error > 0.0 ? 0.9 * std::pow(e.error, -1.0 / (e.order + 1)) : 5.0;
-    h_next = std::min(h_next, h * std::clamp(factor, 0.2, 5.0));
+    // BDF2 grows its step at most twofold (beyond that set_up() takes a backward Euler step).
+    const double most_growth = method == Method::bdf2 ? 2.0 : 5.0;
+    const double factor = e.error > 0.0 ? 0.9 * std::pow(e.error, -1.0 / (e.order + 1)) : most_growth;
+    h_next = std::min(h_next, h * std::clamp(factor, 0.2, most_growth));
   }
   history.x = x;
   history.v = v;

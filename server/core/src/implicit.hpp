@@ -119,15 +119,17 @@ constexpr int kMostRetryHalvings = 4;
 // with x''' = v'' ~ 2 ((v' - v) / h - (v - v_prev) / h_prev) / (h + h_prev): the leading term
 // of each method's local error (BDF2: of the derivative of the quadratic through its three
 // points; the midpoint rule: its constant on a linear system). A step without a last step to
-// difference (BDF2 then steps as backward Euler) is judged as backward Euler's. The error is
+// difference is judged as backward Euler's: BDF2's then is one, and for the midpoint rule, whose
+// velocities within a step lie on a line, it is the stricter estimate. The error is
 // the RMS over the free particles' components of e / (tol (1 + max(|x|, |x'|))), the norm of
 // dopri5's restricted to the positions; particles held on an obstacle's plane during the step are
 // left out (their velocity's jump at the contact is no error of the integration). A step with
 // error > 1 is counted (WorkCounters::rejected_steps) and taken again as two halves, down to
-// 1/16 of h, where it is accepted whatever its error. Each accepted step proposes the next step
-// size h 0.9 error^(-1 / (q + 1)), within [0.2 h, 5 h], q the estimate's order (1 for backward
-// Euler's, 2 otherwise), and a step whose Newton iteration failed (taken in halves) at most half
-// of itself.
+// 1/16 of h, where it is accepted whatever its error (the halves start from the step's holds).
+// Each accepted step proposes the next step size h 0.9 error^(-1 / (q + 1)), within [0.2 h, 5 h]
+// (BDF2: [0.2 h, 2 h], beyond which it would step as backward Euler), q the estimate's order (1
+// for backward Euler's, 2 otherwise), and a step whose Newton iteration failed (taken in halves)
+// at most half of itself.
 
 // Advances (x, v) by h with an implicit method. A step whose iteration does not converge is
 // counted (WorkCounters::newton_failures) and taken again as two halves, each of which may be

@@ -50,7 +50,8 @@ void Simulation::World::reallocate(ClothEntry& e) {
 }
 
 // After a change of model, state, pins or method: buffers, a new stable-step estimate, a fresh
-// dopri5 controller, no BDF2 history, no cached accelerations; wakes the cloth.
+// dopri5 controller (an implicit method's keeps its proposal), no BDF2 history, no cached
+// accelerations; wakes the cloth.
 void Simulation::World::rebuild(ClothEntry& e) {
   ClothData& d = e.data;
   reallocate(e);
@@ -130,6 +131,7 @@ void Simulation::reset_cloth(ClothId id, const ClothSpec& unresolved) {
   d.x = initial_positions(spec);
   d.v = Field3::Zero(d.x.rows(), 3);
   d.health = ClothHealth{};  // a rebuilt cloth starts healthy
+  d.next_h = 0.0;            // and its error control from the step cap
   d.pins.clear();
   for (int p : pin_preset_particles(spec.pins, d.model)) d.pins.push_back({p, d.x.row(p).transpose()});
   for (const EdgePin& edge : spec.edge_pins) {
@@ -343,8 +345,14 @@ std::vector<ObstacleId> Simulation::obstacle_ids() const {
 
 void Simulation::set_stepping(const Stepping& stepping) {
   assert(validate(stepping).empty());
+  // Another method or tolerance starts its error control afresh (from the step cap).
+  const bool control_changed =
+      stepping.method != m_world->stepping.method || stepping.tolerance != m_world->stepping.tolerance;
   m_world->stepping = stepping;
-  for (auto& [id, e] : m_world->cloths) m_world->rebuild(e);
+  for (auto& [id, e] : m_world->cloths) {
+    if (control_changed) e.data.next_h = 0.0;
+    m_world->rebuild(e);
+  }
 }
 
 const Stepping& Simulation::stepping() const { return m_world->stepping; }

@@ -45,7 +45,8 @@ const std::vector<LinearSolver>& all_linear_solvers();
 // dopri5 adapts its step to the tolerance instead, never above h. The implicit methods are
 // stable at every step: with auto_dt their step is chosen by an error control instead
 // (implicit.hpp), n = ceil(T / min(dt, h_err)) with h_err the smallest step the last frame's
-// steps proposed for the tolerance (dt in a cloth's first frame), and a step whose estimated
+// steps proposed for the tolerance (dt in a cloth's first frame, after a reset and after a
+// change of method or tolerance), and a step whose estimated
 // error exceeds the tolerance taken again as two halves, down to 1/16 of it.
 struct Stepping {
   Method method = Method::rk4;
