@@ -208,6 +208,12 @@ ImplicitOutcome solve_stage(const StepContext& ctx, Workspace& ws, const Stage& 
   }
 }
 
+// Points each particle at its hold in b.holds (-1: none).
+void index_holds(ImplicitBuffers& b) {
+  std::fill(b.hold_of.begin(), b.hold_of.end(), -1);
+  for (std::size_t k = 0; k < b.holds.size(); ++k) b.hold_of[b.holds[k].particle] = static_cast<int>(k);
+}
+
 // Lets go of the held particles the obstacle would have to pull onto its plane by more than the
 // tolerance, beta n . r < -tol (its push beta n . r, m, is what the plane takes up of the stage
 // equation); true if there were any, to be solved again without them.
@@ -215,8 +221,7 @@ bool release_pulled(ImplicitBuffers& b, double beta, double tolerance) {
   const auto pulled = [&](const ImplicitBuffers::Hold& hold) { return beta * hold.push < -tolerance; };
   if (std::none_of(b.holds.begin(), b.holds.end(), pulled)) return false;
   b.holds.erase(std::remove_if(b.holds.begin(), b.holds.end(), pulled), b.holds.end());
-  std::fill(b.hold_of.begin(), b.hold_of.end(), -1);
-  for (std::size_t k = 0; k < b.holds.size(); ++k) b.hold_of[b.holds[k].particle] = static_cast<int>(k);
+  index_holds(b);
   return true;
 }
 
@@ -276,9 +281,9 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
     const Vec3 x_hat = b.x_hat.row(hold.particle).transpose();
     hold.speed = (hold.offset - hold.normal.dot(x_hat)) / ahead;
   }
-  std::vector<ImplicitBuffers::Hold> holds_before;  // for the halves, should the error control reject it
-  std::vector<int> hold_of_before;
-  if (newton.step_tolerance > 0.0) holds_before = b.holds, hold_of_before = b.hold_of;
+  // For the halves, should the error control reject the step (release rounds only remove holds).
+  std::vector<ImplicitBuffers::Hold> holds_before;
+  if (newton.step_tolerance > 0.0) holds_before = b.holds;
   for (int round = 0;; ++round) {
     const ImplicitOutcome outcome = solve_stage(ctx, ws, stage, t0, v, history, newton, round > 0);
     if (outcome != ImplicitOutcome::converged) return outcome;
@@ -298,8 +303,10 @@ ImplicitOutcome one_step(Method method, const StepContext& ctx, Workspace& ws, F
     if (!std::isfinite(e.error)) return ImplicitOutcome::non_finite;
     if (e.error > 1.0 && depth < kMostRetryHalvings) {
       ++ctx.counters.rejected_steps;
-      b.holds = holds_before;  // as they were for the halves (a release round may have let go)
-      b.hold_of = hold_of_before;
+      if (b.holds.size() != holds_before.size()) {  // a release round let go of some
+        b.holds = holds_before;
+        index_holds(b);
+      }
       attempt = Attempt::too_coarse;
       return ImplicitOutcome::converged;
     }

@@ -95,8 +95,7 @@ Alignment Simulation::World::alignment(const ClothData& d, const detail::SpringL
           ratio(load.damping, d.rest_load.damping, tolerance.damping)};
 }
 
-// The largest step the settings allow for this cloth, s.
-// The largest step of a cloth: dt, or with auto_dt the smaller of dt and safety * stable_dt for
+// The largest step of a cloth, s: dt, or with auto_dt the smaller of dt and safety * stable_dt for
 // a method with a stability limit, or for an implicit method the error control's proposal.
 double Simulation::World::step_cap(const ClothData& d) const {
   if (!stepping.auto_dt) return stepping.dt;

@@ -46,8 +46,8 @@ const std::vector<LinearSolver>& all_linear_solvers();
 // stable at every step: with auto_dt their step is chosen by an error control instead
 // (implicit.hpp), n = ceil(T / min(dt, h_err)) with h_err the smallest step the last frame's
 // steps proposed for the tolerance (dt in a cloth's first frame, after a reset and after a
-// change of method or tolerance), and a step whose estimated
-// error exceeds the tolerance taken again as two halves, down to 1/16 of it.
+// change of method or tolerance), and a step whose estimated error exceeds the tolerance
+// taken again as two halves, down to 1/16 of it.
 struct Stepping {
   Method method = Method::rk4;
   double dt = 1.0 / 600.0;    // s, largest step, > 0
